@@ -1,0 +1,32 @@
+//! # tiller
+//!
+//! The std library of the tiller digital-control toolkit: LTI models ([`lti`]),
+//! discretisation ([`discretize`]) and structural analysis ([`analysis`]), with the
+//! linear algebra faer lacks in [`linalg`].
+//!
+//! ```
+//! use tiller::lti::{Domain, StateSpace};
+//! use tiller::linalg::from_rows;
+//! // A first-order lag 1/(s + 1), discretised by ZOH at 0.1 s.
+//! let g = StateSpace::new(
+//!     from_rows(&[vec![-1.0]]).unwrap(),
+//!     from_rows(&[vec![1.0]]).unwrap(),
+//!     from_rows(&[vec![1.0]]).unwrap(),
+//!     from_rows(&[vec![0.0]]).unwrap(),
+//!     Domain::Continuous,
+//! ).unwrap();
+//! let gd = tiller::discretize::c2d(&g, 0.1, tiller::discretize::Method::Zoh).unwrap();
+//! assert!((gd.a()[(0, 0)] - (-0.1f64).exp()).abs() < 1e-15);
+//! ```
+#![warn(missing_docs)]
+
+pub mod analysis;
+pub mod discretize;
+pub mod error;
+pub mod linalg;
+pub mod lti;
+pub mod plants;
+pub mod rng;
+
+pub use error::ModelError;
+pub use faer::{c64, Mat, MatRef};

@@ -1,0 +1,134 @@
+//! Linear time-invariant models: state space ([`StateSpace`]), SISO transfer functions
+//! ([`Tf`]) and transfer matrices ([`TfMatrix`]), conversions between them, minimal
+//! realisation and interconnection.
+//!
+//! Every model carries its [`Domain`]; every operation that combines two models checks
+//! that the domains agree (two discrete models must have the same sample time).
+
+mod convert;
+mod interconnect;
+mod poly;
+mod statespace;
+mod tf;
+
+pub use convert::{minreal, ss2tf, tf2ss, tfm2ss, MINREAL_TOL};
+pub use interconnect::{append, feedback, parallel, series, FeedbackSign};
+pub use poly::Poly;
+pub use statespace::StateSpace;
+pub use tf::{Tf, TfMatrix};
+
+use crate::error::{ModelError, Result};
+use core::fmt;
+
+/// Time domain of a model: continuous time, or discrete time with a sample time in seconds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Domain {
+    /// Continuous time (Laplace variable s).
+    Continuous,
+    /// Discrete time with sample time `Ts` seconds (z-transform variable z).
+    Discrete(f64),
+}
+
+/// Relative tolerance under which two sample times count as equal.
+const TS_RTOL: f64 = 1e-9;
+
+impl Domain {
+    /// A discrete domain; errors unless `ts` is positive and finite.
+    pub fn discrete(ts: f64) -> Result<Self> {
+        if ts.is_finite() && ts > 0.0 {
+            Ok(Domain::Discrete(ts))
+        } else {
+            Err(ModelError::BadSampleTime(ts))
+        }
+    }
+
+    /// The sample time, `None` for continuous time.
+    pub fn ts(&self) -> Option<f64> {
+        match *self {
+            Domain::Continuous => None,
+            Domain::Discrete(ts) => Some(ts),
+        }
+    }
+
+    /// True for discrete time.
+    pub fn is_discrete(&self) -> bool {
+        matches!(self, Domain::Discrete(_))
+    }
+
+    /// Checks that the sample time of a discrete domain is valid.
+    pub fn validate(&self) -> Result<()> {
+        match *self {
+            Domain::Continuous => Ok(()),
+            Domain::Discrete(ts) => Domain::discrete(ts).map(|_| ()),
+        }
+    }
+
+    /// Errors unless both domains are continuous, or both discrete with the same `Ts`.
+    pub fn check_same(&self, other: &Domain) -> Result<()> {
+        let same = match (*self, *other) {
+            (Domain::Continuous, Domain::Continuous) => true,
+            (Domain::Discrete(a), Domain::Discrete(b)) => (a - b).abs() <= TS_RTOL * a.max(b),
+            _ => false,
+        };
+        if same {
+            Ok(())
+        } else {
+            Err(ModelError::DomainMismatch {
+                left: self.to_string(),
+                right: other.to_string(),
+            })
+        }
+    }
+
+    /// Whether a pole `z` is asymptotically stable in this domain
+    /// (Re z < 0, or |z| < 1).
+    pub fn is_stable_pole(&self, z: crate::c64) -> bool {
+        match self {
+            Domain::Continuous => z.re < 0.0,
+            Domain::Discrete(_) => z.norm() < 1.0,
+        }
+    }
+
+    /// The point where the DC gain is evaluated: s = 0 or z = 1.
+    pub fn dc_point(&self) -> crate::c64 {
+        match self {
+            Domain::Continuous => crate::c64::new(0.0, 0.0),
+            Domain::Discrete(_) => crate::c64::new(1.0, 0.0),
+        }
+    }
+
+    /// `"s"` or `"z"`.
+    pub fn var(&self) -> &'static str {
+        match self {
+            Domain::Continuous => "s",
+            Domain::Discrete(_) => "z",
+        }
+    }
+}
+
+impl fmt::Display for Domain {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Domain::Continuous => write!(f, "continuous"),
+            Domain::Discrete(ts) => write!(f, "discrete (Ts = {ts})"),
+        }
+    }
+}
+
+/// Natural frequency (rad/s) and damping ratio of a pole, as MATLAB's `damp`: a discrete
+/// pole z is first mapped to s = ln(z)/Ts.
+///
+/// ```
+/// use tiller::{c64, lti::{damp, Domain}};
+/// let (wn, zeta) = damp(c64::new(-1.0, 1.0), Domain::Continuous);
+/// assert!((wn - 2f64.sqrt()).abs() < 1e-15 && (zeta - 0.5f64.sqrt()).abs() < 1e-15);
+/// ```
+pub fn damp(pole: crate::c64, domain: Domain) -> (f64, f64) {
+    let s = match domain {
+        Domain::Continuous => pole,
+        Domain::Discrete(ts) => pole.ln() / ts,
+    };
+    let wn = s.norm();
+    let zeta = if wn == 0.0 { -1.0f64.copysign(s.re) } else { -s.re / wn };
+    (wn, zeta)
+}

@@ -1,0 +1,300 @@
+//! The state-space model.
+
+use super::Domain;
+use crate::c64;
+use crate::error::{ModelError, Result};
+use crate::linalg;
+use faer::linalg::solvers::Solve;
+use faer::{Mat, MatRef};
+
+/// A state-space model  x' = A x + B u,  y = C x + D u  (x' is dx/dt or x(k+1)).
+///
+/// Shapes and finiteness are validated once at construction; every method may then trust
+/// the model. State, input and output names are carried through operations
+/// (`x1…`, `u1…`, `y1…` when none are given).
+///
+/// ```
+/// use tiller::lti::{Domain, StateSpace};
+/// use tiller::linalg::from_rows;
+/// let sys = StateSpace::new(
+///     from_rows(&[vec![0.9]]).unwrap(), from_rows(&[vec![0.1]]).unwrap(),
+///     from_rows(&[vec![1.0]]).unwrap(), from_rows(&[vec![0.0]]).unwrap(),
+///     Domain::discrete(0.1).unwrap(),
+/// ).unwrap();
+/// let k = sys.dcgain().unwrap();
+/// assert!((k[(0, 0)] - 1.0).abs() < 1e-14);
+/// ```
+#[derive(Clone, Debug, PartialEq)]
+pub struct StateSpace {
+    a: Mat<f64>,
+    b: Mat<f64>,
+    c: Mat<f64>,
+    d: Mat<f64>,
+    domain: Domain,
+    state_names: Vec<String>,
+    input_names: Vec<String>,
+    output_names: Vec<String>,
+}
+
+fn check_finite(name: &'static str, m: MatRef<f64>) -> Result<()> {
+    for j in 0..m.ncols() {
+        for i in 0..m.nrows() {
+            let v = m[(i, j)];
+            if !v.is_finite() {
+                return Err(ModelError::NotFinite { name, row: i, col: j, value: v });
+            }
+        }
+    }
+    Ok(())
+}
+
+fn check_shape(name: &'static str, m: MatRef<f64>, rows: usize, cols: usize, what: &str) -> Result<()> {
+    if m.nrows() != rows || m.ncols() != cols {
+        return Err(ModelError::Shape {
+            name,
+            expected: format!("{rows}x{cols} ({what})"),
+            rows: m.nrows(),
+            cols: m.ncols(),
+        });
+    }
+    Ok(())
+}
+
+pub(crate) fn default_names(prefix: &str, k: usize) -> Vec<String> {
+    (1..=k).map(|i| format!("{prefix}{i}")).collect()
+}
+
+impl StateSpace {
+    /// A validated model: A is n×n, B n×m, C p×n, D p×m, all finite; a discrete domain
+    /// needs a positive finite sample time.
+    pub fn new(a: Mat<f64>, b: Mat<f64>, c: Mat<f64>, d: Mat<f64>, domain: Domain) -> Result<Self> {
+        domain.validate()?;
+        let n = a.nrows();
+        check_shape("A", a.as_ref(), n, n, "square")?;
+        let m = b.ncols();
+        check_shape("B", b.as_ref(), n, m, "n x m")?;
+        let p = c.nrows();
+        check_shape("C", c.as_ref(), p, n, "p x n")?;
+        check_shape("D", d.as_ref(), p, m, "p x m")?;
+        for (name, mat) in [("A", &a), ("B", &b), ("C", &c), ("D", &d)] {
+            check_finite(name, mat.as_ref())?;
+        }
+        Ok(StateSpace {
+            a,
+            b,
+            c,
+            d,
+            domain,
+            state_names: default_names("x", n),
+            input_names: default_names("u", m),
+            output_names: default_names("y", p),
+        })
+    }
+
+    /// A static gain y = D u (no states).
+    pub fn gain(d: Mat<f64>, domain: Domain) -> Result<Self> {
+        let (p, m) = (d.nrows(), d.ncols());
+        Self::new(Mat::zeros(0, 0), Mat::zeros(0, m), Mat::zeros(p, 0), d, domain)
+    }
+
+    /// The same model with the given names; each list must match its dimension.
+    pub fn with_names(
+        mut self,
+        states: Option<Vec<String>>,
+        inputs: Option<Vec<String>>,
+        outputs: Option<Vec<String>>,
+    ) -> Result<Self> {
+        let (n, m, p) = (self.n(), self.m(), self.p());
+        for (what, names, k, slot) in [
+            ("state_names", states, n, &mut self.state_names),
+            ("input_names", inputs, m, &mut self.input_names),
+            ("output_names", outputs, p, &mut self.output_names),
+        ] {
+            if let Some(names) = names {
+                if names.len() != k {
+                    return Err(ModelError::Names { what, got: names.len(), expected: k });
+                }
+                *slot = names;
+            }
+        }
+        Ok(self)
+    }
+
+    pub(crate) fn set_names_unchecked(&mut self, states: Vec<String>, inputs: Vec<String>, outputs: Vec<String>) {
+        debug_assert!(states.len() == self.n() && inputs.len() == self.m() && outputs.len() == self.p());
+        self.state_names = states;
+        self.input_names = inputs;
+        self.output_names = outputs;
+    }
+
+    /// State matrix A.
+    pub fn a(&self) -> MatRef<'_, f64> {
+        self.a.as_ref()
+    }
+    /// Input matrix B.
+    pub fn b(&self) -> MatRef<'_, f64> {
+        self.b.as_ref()
+    }
+    /// Output matrix C.
+    pub fn c(&self) -> MatRef<'_, f64> {
+        self.c.as_ref()
+    }
+    /// Feedthrough matrix D.
+    pub fn d(&self) -> MatRef<'_, f64> {
+        self.d.as_ref()
+    }
+    /// Time domain.
+    pub fn domain(&self) -> Domain {
+        self.domain
+    }
+    /// Sample time (`None` when continuous).
+    pub fn ts(&self) -> Option<f64> {
+        self.domain.ts()
+    }
+    /// Number of states.
+    pub fn n(&self) -> usize {
+        self.a.nrows()
+    }
+    /// Number of inputs.
+    pub fn m(&self) -> usize {
+        self.b.ncols()
+    }
+    /// Number of outputs.
+    pub fn p(&self) -> usize {
+        self.c.nrows()
+    }
+    /// State names.
+    pub fn state_names(&self) -> &[String] {
+        &self.state_names
+    }
+    /// Input names.
+    pub fn input_names(&self) -> &[String] {
+        &self.input_names
+    }
+    /// Output names.
+    pub fn output_names(&self) -> &[String] {
+        &self.output_names
+    }
+
+    /// The same dynamics in another domain (used by discretisation), names kept.
+    pub(crate) fn rebuild(&self, a: Mat<f64>, b: Mat<f64>, c: Mat<f64>, d: Mat<f64>, domain: Domain) -> Result<Self> {
+        let mut s = StateSpace::new(a, b, c, d, domain)?;
+        if s.n() == self.n() {
+            s.state_names = self.state_names.clone();
+        }
+        s.input_names = self.input_names.clone();
+        s.output_names = self.output_names.clone();
+        Ok(s)
+    }
+
+    /// Poles: the eigenvalues of A, sorted by real then imaginary part.
+    pub fn poles(&self) -> Result<Vec<c64>> {
+        let mut p = linalg::eigenvalues(self.a.as_ref())?;
+        linalg::sort_complex(&mut p);
+        Ok(p)
+    }
+
+    /// True when every pole is strictly inside the stability region
+    /// (open left half-plane, or open unit disc).
+    pub fn is_stable(&self) -> Result<bool> {
+        Ok(self.poles()?.iter().all(|&z| self.domain.is_stable_pole(z)))
+    }
+
+    /// The frequency response C (xI − A)⁻¹ B + D at a complex point x (s or z);
+    /// an error when x is a pole.
+    pub fn eval(&self, x: c64) -> Result<Mat<c64>> {
+        let n = self.n();
+        let mut xa = Mat::<c64>::from_fn(n, n, |i, j| c64::new(-self.a[(i, j)], 0.0));
+        for i in 0..n {
+            xa[(i, i)] += x;
+        }
+        let d = linalg::to_complex(self.d.as_ref());
+        if n == 0 {
+            return Ok(d);
+        }
+        let lu = xa.partial_piv_lu();
+        let sol = lu.solve(linalg::to_complex(self.b.as_ref()));
+        let ok = (0..sol.ncols()).all(|j| (0..n).all(|i| sol[(i, j)].re.is_finite() && sol[(i, j)].im.is_finite()));
+        // A pole at x makes xI − A singular; check the conditioning, not just finiteness.
+        let rc = {
+            let inv = lu.solve(Mat::<c64>::identity(n, n));
+            let n1 = |m: &Mat<c64>| (0..m.ncols()).map(|j| (0..m.nrows()).map(|i| m[(i, j)].norm()).sum::<f64>()).fold(0.0, f64::max);
+            1.0 / (n1(&xa) * n1(&inv))
+        };
+        if !ok || !rc.is_finite() || rc < 1e3 * f64::EPSILON {
+            return Err(ModelError::Singular(format!(
+                "{} = {} is a pole of the model",
+                self.domain.var(),
+                fmt_c(x)
+            )));
+        }
+        Ok(&linalg::to_complex(self.c.as_ref()) * &sol + &d)
+    }
+
+    /// DC gain: G(0) for continuous models, G(1) for discrete ones. An error names the
+    /// pole that sits at that point.
+    pub fn dcgain(&self) -> Result<Mat<f64>> {
+        let x = self.domain.dc_point();
+        let g = self.eval(x).map_err(|_| {
+            ModelError::Singular(format!(
+                "the DC gain is infinite: the model has a pole at {} = {}",
+                self.domain.var(),
+                x.re
+            ))
+        })?;
+        Ok(Mat::from_fn(g.nrows(), g.ncols(), |i, j| g[(i, j)].re))
+    }
+
+    /// Transmission zeros: the finite generalised eigenvalues of the Rosenbrock pencil
+    /// ([[A, B], [C, D]], [[I, 0], [0, 0]]) of a minimal realisation. Defined here for square
+    /// systems (m = p), SISO included.
+    pub fn zeros(&self) -> Result<Vec<c64>> {
+        if self.m() != self.p() {
+            return Err(ModelError::Unsupported(format!(
+                "transmission zeros are computed for square systems; this one has {} inputs and {} outputs",
+                self.m(),
+                self.p()
+            )));
+        }
+        let sys = super::minreal(self, None)?;
+        let (n, m) = (sys.n(), sys.m());
+        if n == 0 {
+            return Ok(vec![]);
+        }
+        let top = linalg::hcat(sys.a(), sys.b());
+        let bot = linalg::hcat(sys.c(), sys.d());
+        let pa = linalg::vcat(top.as_ref(), bot.as_ref());
+        let pb = Mat::<f64>::from_fn(n + m, n + m, |i, j| if i == j && i < n { 1.0 } else { 0.0 });
+        let ge = pa
+            .generalized_eigen(&pb)
+            .map_err(|e| ModelError::Numerical(format!("QZ on the Rosenbrock pencil failed: {e:?}")))?;
+        let (sa, sb) = (ge.S_a().column_vector(), ge.S_b().column_vector());
+        let scale = linalg::norm1(pa.as_ref()).max(1.0);
+        let mut z = Vec::new();
+        let mut degenerate = 0;
+        for k in 0..n + m {
+            let (al, be) = (sa[k], sb[k]);
+            if al.norm() <= 1e-13 * scale && be.norm() <= 1e-13 {
+                degenerate += 1;
+            } else if be.norm() > 1e-10 * al.norm() / scale && be.norm() > 1e-13 {
+                z.push(al / be);
+            }
+        }
+        if degenerate > 0 {
+            return Err(ModelError::Numerical(
+                "the system matrix is singular for every s (normal rank deficient): zeros are not isolated".into(),
+            ));
+        }
+        linalg::sort_complex(&mut z);
+        Ok(z)
+    }
+}
+
+/// Formats a complex number compactly.
+pub(crate) fn fmt_c(z: c64) -> String {
+    if z.im == 0.0 {
+        format!("{}", z.re)
+    } else {
+        format!("{}{:+}i", z.re, z.im)
+    }
+}
