@@ -1,1 +1,117 @@
-fn main(){}
+//! The `tiller` binary: parse the command line, run one subcommand, print its table or
+//! its JSON object, exit 0 (success), 2 (bad input) or 1 (numerical failure).
+
+use clap::{Parser, Subcommand};
+use std::io::Write;
+use std::path::PathBuf;
+use tiller_cli::cmd::{self, Output};
+use tiller_cli::error::CliError;
+
+#[derive(Parser)]
+#[command(
+    name = "tiller",
+    version,
+    about = "Digital control toolkit: model, analyse, design, simulate, deploy"
+)]
+struct Cli {
+    /// Print exactly one JSON object on stdout instead of tables.
+    #[arg(long, global = true)]
+    json: bool,
+    #[command(subcommand)]
+    cmd: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Poles, zeros, DC gain, controllability/observability ranks and stability of a model.
+    Analyze {
+        /// Model file (TOML, or JSON by extension).
+        file: PathBuf,
+    },
+    /// Discretise a continuous model.
+    C2d {
+        /// Model file.
+        file: PathBuf,
+        /// Sample time in seconds.
+        #[arg(long)]
+        ts: f64,
+        /// zoh, foh, tustin, euler, backward or matched.
+        #[arg(long, default_value = "zoh")]
+        method: String,
+        /// Tustin prewarp frequency in rad/s.
+        #[arg(long)]
+        prewarp: Option<f64>,
+    },
+    /// Convert a discrete model to continuous time.
+    D2c {
+        /// Model file.
+        file: PathBuf,
+        /// zoh or tustin.
+        #[arg(long, default_value = "zoh")]
+        method: String,
+        /// Tustin prewarp frequency in rad/s.
+        #[arg(long)]
+        prewarp: Option<f64>,
+    },
+    /// Transfer matrix of a model (exact per channel).
+    Tf {
+        /// Model file.
+        file: PathBuf,
+    },
+    /// Run tiller's standard benchmark workloads.
+    Bench {
+        /// Run only this workload.
+        #[arg(long)]
+        only: Option<String>,
+        /// Seconds of repetitions per workload size (at least 5 repetitions are timed).
+        #[arg(long, default_value_t = 1.0)]
+        budget: f64,
+    },
+}
+
+fn run(cli: &Cli) -> Result<Output, CliError> {
+    match &cli.cmd {
+        Command::Analyze { file } => cmd::analyze::run(file),
+        Command::C2d {
+            file,
+            ts,
+            method,
+            prewarp,
+        } => cmd::convert::run_c2d(file, *ts, cmd::convert::method(method, *prewarp)?),
+        Command::D2c {
+            file,
+            method,
+            prewarp,
+        } => cmd::convert::run_d2c(file, cmd::convert::method(method, *prewarp)?),
+        Command::Tf { file } => cmd::convert::run_tf(file),
+        Command::Bench { only, budget } => cmd::bench::run(only.as_deref(), *budget),
+    }
+}
+
+fn main() {
+    faer::set_global_parallelism(faer::Par::Seq);
+    let cli = Cli::parse();
+    let code = match run(&cli) {
+        Ok(out) => {
+            let mut so = std::io::stdout().lock();
+            let r = if cli.json {
+                writeln!(so, "{}", out.json)
+            } else {
+                write!(so, "{}", out.text)
+            };
+            if r.is_err() {
+                1
+            } else {
+                0
+            }
+        }
+        Err(e) => {
+            if cli.json {
+                println!("{}", serde_json::json!({ "error": e.msg }));
+            }
+            eprintln!("error: {e}");
+            e.exit_code()
+        }
+    };
+    std::process::exit(code);
+}

@@ -1,1 +1,39 @@
+//! # tiller-core
+//!
+//! The part of tiller that runs on a microcontroller: `#![no_std]`, no allocation, no
+//! dependencies. Controller runtimes are generic over [`Real`] (f32 or f64) and implement
+//! one [`Controller`] step interface, so tiller's simulator runs the very code a device
+//! runs.
+//!
+//! ```
+//! use tiller_core::{Controller, StateFeedback};
+//! // u = -K x with K = [[1, 2]].
+//! let mut c = StateFeedback::<f32, 2, 1>::new([[1.0, 2.0]]);
+//! let mut u = [0.0f32];
+//! c.step(&[0.5, 0.25], &[], &mut u);
+//! assert_eq!(u, [-1.0]);
+//! ```
+#![no_std]
+#![warn(missing_docs)]
 
+mod real;
+mod state_feedback;
+
+pub use real::Real;
+pub use state_feedback::StateFeedback;
+
+/// A discrete-time controller stepped once per sample.
+pub trait Controller<R: Real> {
+    /// Number of measurements `y` the controller reads.
+    fn n_measurements(&self) -> usize;
+    /// Number of references `r` it reads (0 for a regulator).
+    fn n_references(&self) -> usize;
+    /// Number of controls `u` it writes.
+    fn n_controls(&self) -> usize;
+    /// One sample: read `y(k)` and `r(k)`, write `u(k)`. The slices must have the
+    /// lengths above; the runtimes check them with debug assertions only, since the
+    /// caller fixes the sizes once.
+    fn step(&mut self, y: &[R], r: &[R], u: &mut [R]);
+    /// Back to the initial state (zero memory).
+    fn reset(&mut self);
+}

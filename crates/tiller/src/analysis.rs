@@ -84,7 +84,11 @@ fn marginal_or_unstable(z: c64, domain: Domain) -> bool {
 
 /// PBH test: rank [λI − A, B] = n for every eigenvalue λ of A that is not strictly
 /// stable. Returns the first eigenvalue that fails, if any.
-pub fn uncontrollable_unstable_mode(a: MatRef<f64>, b: MatRef<f64>, domain: Domain) -> Result<Option<c64>> {
+pub fn uncontrollable_unstable_mode(
+    a: MatRef<f64>,
+    b: MatRef<f64>,
+    domain: Domain,
+) -> Result<Option<c64>> {
     let n = a.nrows();
     for lam in linalg::eigenvalues(a)? {
         if !marginal_or_unstable(lam, domain) {
@@ -102,7 +106,10 @@ pub fn uncontrollable_unstable_mode(a: MatRef<f64>, b: MatRef<f64>, domain: Doma
         }
         // Tolerance relative to the size of the whole pencil, not of λI − A alone (which is
         // singular by construction).
-        let scale = linalg::norm1(a).max(linalg::norm1(b)).max(lam.norm()).max(f64::MIN_POSITIVE);
+        let scale = linalg::norm1(a)
+            .max(linalg::norm1(b))
+            .max(lam.norm())
+            .max(f64::MIN_POSITIVE);
         let tol = 1e-10 * scale;
         if rank_c(m.as_ref(), Some(tol))? < n {
             return Ok(Some(lam));
@@ -118,7 +125,10 @@ pub fn is_stabilizable(sys: &StateSpace) -> Result<bool> {
 
 /// (C, A) is detectable: every mode that is not strictly stable is observable (PBH).
 pub fn is_detectable(sys: &StateSpace) -> Result<bool> {
-    Ok(uncontrollable_unstable_mode(sys.a().transpose(), sys.c().transpose(), sys.domain())?.is_none())
+    Ok(
+        uncontrollable_unstable_mode(sys.a().transpose(), sys.c().transpose(), sys.domain())?
+            .is_none(),
+    )
 }
 
 /// One pole with its damping ratio and natural frequency (MATLAB's `damp`).
@@ -142,7 +152,16 @@ pub fn damping(sys: &StateSpace) -> Result<Vec<PoleInfo>> {
         .map(|pole| {
             let (wn, zeta) = damp(pole, sys.domain());
             let sigma = zeta * wn;
-            PoleInfo { pole, wn, zeta, time_constant: if sigma > 0.0 { 1.0 / sigma } else { f64::INFINITY } }
+            PoleInfo {
+                pole,
+                wn,
+                zeta,
+                time_constant: if sigma > 0.0 {
+                    1.0 / sigma
+                } else {
+                    f64::INFINITY
+                },
+            }
         })
         .collect())
 }

@@ -1,10 +1,9 @@
 //! Discretisation (c2d), its inverse (d2c) and Padé approximation of delays.
 //!
 //! Conventions (the state-space realisations returned, where tools differ):
-//! - **ZOH**: exact, Φ = e^{AT}, Γ = ∫₀ᵀ e^{Aτ} dτ B from one exponential of the block
-//!   matrix [[A, B], [0, 0]]·T (A may be singular). B is first scaled by a power of two
-//!   (an exact similarity) so that the block matrix is no larger than A·T, which lowers
-//!   the Padé degree and the squarings without changing the result.
+//! - **ZOH**: exact, Φ = e^{AT}, Γ = ∫₀ᵀ e^{Aτ} dτ B: the blocks of the exponential of
+//!   [[A, B], [0, 0]]·T (A may be singular), computed by [`crate::linalg::expm_zoh`] without
+//!   forming the block matrix.
 //! - **FOH** (triangle hold): the state ξ(k) = x(k) − Γ₂ u(k), giving A_d = Φ,
 //!   B_d = Γ₁ + (Φ − I) Γ₂, C_d = C, D_d = D + C Γ₂. This is scipy's `cont2discrete(method='foh')`
 //!   realisation; MATLAB's has the same transfer function.
@@ -21,7 +20,7 @@
 
 use crate::c64;
 use crate::error::{ModelError, Result};
-use crate::linalg::{self, block2, expm, logm, norm1};
+use crate::linalg::{self, block2, expm, expm_zoh, logm};
 use crate::lti::{ss2tf, tf2ss, Domain, Poly, StateSpace, Tf};
 use faer::Mat;
 
@@ -77,7 +76,9 @@ pub const METHOD_NAMES: &str = "zoh, foh, tustin, euler, backward, matched";
 
 fn need_continuous(sys_domain: Domain, what: &str) -> Result<()> {
     if sys_domain.is_discrete() {
-        return Err(ModelError::Unsupported(format!("{what} needs a continuous-time model, got a {sys_domain} one")));
+        return Err(ModelError::Unsupported(format!(
+            "{what} needs a continuous-time model, got a {sys_domain} one"
+        )));
     }
     Ok(())
 }
@@ -99,7 +100,7 @@ pub fn c2d(sys: &StateSpace, ts: f64, method: Method) -> Result<StateSpace> {
     let (a, b, c, d) = (sys.a(), sys.b(), sys.c(), sys.d());
     match method {
         Method::Zoh => {
-            let (ad, bd) = zoh(a, b, ts)?;
+            let (ad, bd) = expm_zoh(a, b, ts)?;
             sys.rebuild(ad, bd, c.to_owned(), d.to_owned(), domain)
         }
         Method::Foh => {
@@ -156,32 +157,13 @@ pub fn c2d(sys: &StateSpace, ts: f64, method: Method) -> Result<StateSpace> {
             let g = ss2tf(sys)?;
             let gd = c2d_matched(g.get(0, 0), ts)?;
             let out = tf2ss(&gd)?;
-            Ok(out.with_names(None, Some(sys.input_names().to_vec()), Some(sys.output_names().to_vec()))?)
+            Ok(out.with_names(
+                None,
+                Some(sys.input_names().to_vec()),
+                Some(sys.output_names().to_vec()),
+            )?)
         }
     }
-}
-
-/// Φ = e^{AT} and Γ = ∫₀ᵀ e^{Aτ}dτ B by one exponential of the (balanced) block matrix.
-fn zoh(a: faer::MatRef<f64>, b: faer::MatRef<f64>, ts: f64) -> Result<(Mat<f64>, Mat<f64>)> {
-    let (n, m) = (a.nrows(), b.ncols());
-    let na = norm1(a) * ts;
-    let nb = norm1(b) * ts;
-    // β = 2^k with β‖B‖T ≤ ‖A‖T: exact similarity diag(I, I/β), undone on Γ below.
-    let k = if na > 0.0 && nb > na { (na / nb).log2().floor().max(-1000.0) as i32 } else { 0 };
-    let beta = 2f64.powi(k);
-    let mut blk = Mat::<f64>::zeros(n + m, n + m);
-    for i in 0..n {
-        for j in 0..n {
-            blk[(i, j)] = a[(i, j)] * ts;
-        }
-        for j in 0..m {
-            blk[(i, n + j)] = b[(i, j)] * ts * beta;
-        }
-    }
-    let e = expm(blk.as_ref())?;
-    let phi = e.submatrix(0, 0, n, n).to_owned();
-    let gamma = Mat::from_fn(n, m, |i, j| e[(i, n + j)] / beta);
-    Ok((phi, gamma))
 }
 
 /// Generalised bilinear transform (scipy's `gbt`) with step `tp` and weight `alpha`.
@@ -190,8 +172,15 @@ fn gbt(sys: &StateSpace, tp: f64, alpha: f64, domain: Domain) -> Result<StateSpa
     let (a, b, c, d) = (sys.a(), sys.b(), sys.c(), sys.d());
     let id = Mat::<f64>::identity(n, n);
     let ima = &id - linalg::scale(alpha * tp, a);
-    let what = format!("I - {alpha}*T*A (the model has a pole at s = {})", 1.0 / (alpha * tp));
-    let ad = linalg::solve(ima.as_ref(), (&id + linalg::scale((1.0 - alpha) * tp, a)).as_ref(), &what)?;
+    let what = format!(
+        "I - {alpha}*T*A (the model has a pole at s = {})",
+        1.0 / (alpha * tp)
+    );
+    let ad = linalg::solve(
+        ima.as_ref(),
+        (&id + linalg::scale((1.0 - alpha) * tp, a)).as_ref(),
+        &what,
+    )?;
     let bd = linalg::solve(ima.as_ref(), linalg::scale(tp, b).as_ref(), &what)?;
     let cd = linalg::solve_right(c, ima.as_ref(), &what)?;
     let dd = d + linalg::scale(alpha, (c * &bd).as_ref());
@@ -212,7 +201,10 @@ pub fn c2d_matched(g: &Tf, ts: f64) -> Result<Tf> {
     }
     let poles = g.poles()?;
     let zeros = g.zeros()?;
-    let scale = poles.iter().chain(&zeros).fold(0.0f64, |m, z| m.max(z.norm()));
+    let scale = poles
+        .iter()
+        .chain(&zeros)
+        .fold(0.0f64, |m, z| m.max(z.norm()));
     let k = g.num().coeffs()[0] / g.den().coeffs()[0];
     let pd: Vec<c64> = poles.iter().map(|p| (p * ts).exp()).collect();
     let zd: Vec<c64> = zeros.iter().map(|z| (z * ts).exp()).collect();
@@ -238,7 +230,9 @@ pub fn c2d_matched(g: &Tf, ts: f64) -> Result<Tf> {
         }
     }
     if gd0.norm() == 0.0 || !gd0.re.is_finite() {
-        return Err(ModelError::Singular("matched transform: a mapped pole sits at z = 1".into()));
+        return Err(ModelError::Singular(
+            "matched transform: a mapped pole sits at z = 1".into(),
+        ));
     }
     let kd = (g0 * ts.powi(nu) / gd0).re;
     let num = Poly::from_roots(&zd).scale(kd);
@@ -259,9 +253,9 @@ pub fn c2d_matched(g: &Tf, ts: f64) -> Result<Tf> {
 /// assert!((g.a()[(0, 0)] + 0.27037).abs() < 1e-5);
 /// ```
 pub fn d2c(sys: &StateSpace, method: Method) -> Result<StateSpace> {
-    let ts = sys
-        .ts()
-        .ok_or_else(|| ModelError::Unsupported("d2c needs a discrete-time model, got a continuous one".into()))?;
+    let ts = sys.ts().ok_or_else(|| {
+        ModelError::Unsupported("d2c needs a discrete-time model, got a continuous one".into())
+    })?;
     let (n, m) = (sys.n(), sys.m());
     let (a, b, c, d) = (sys.a(), sys.b(), sys.c(), sys.d());
     match method {
@@ -274,7 +268,12 @@ pub fn d2c(sys: &StateSpace, method: Method) -> Result<StateSpace> {
                     )));
                 }
             }
-            let blk = block2(a, b, Mat::<f64>::zeros(m, n).as_ref(), Mat::<f64>::identity(m, m).as_ref());
+            let blk = block2(
+                a,
+                b,
+                Mat::<f64>::zeros(m, n).as_ref(),
+                Mat::<f64>::identity(m, m).as_ref(),
+            );
             let l = logm(blk.as_ref())?;
             let ac = Mat::from_fn(n, n, |i, j| l[(i, j)] / ts);
             let bc = Mat::from_fn(n, m, |i, j| l[(i, n + j)] / ts);
@@ -283,18 +282,31 @@ pub fn d2c(sys: &StateSpace, method: Method) -> Result<StateSpace> {
         Method::Tustin { prewarp } => {
             let tp = match prewarp {
                 None => ts,
-                Some(w) if w.is_finite() && w > 0.0 && w * ts < core::f64::consts::PI => 2.0 * (w * ts / 2.0).tan() / w,
-                Some(w) => return Err(ModelError::BadParameter(format!("prewarp frequency must be in (0, π/Ts), got {w}"))),
+                Some(w) if w.is_finite() && w > 0.0 && w * ts < core::f64::consts::PI => {
+                    2.0 * (w * ts / 2.0).tan() / w
+                }
+                Some(w) => {
+                    return Err(ModelError::BadParameter(format!(
+                        "prewarp frequency must be in (0, π/Ts), got {w}"
+                    )))
+                }
             };
             let id = Mat::<f64>::identity(n, n);
             let a_plus_i = a + &id;
-            let what = "A + I (the model has a pole at z = -1, which the bilinear map sends to infinity)";
+            let what =
+                "A + I (the model has a pole at z = -1, which the bilinear map sends to infinity)";
             // A = (2/T')(A_d + I)⁻¹(A_d − I), B = (2/T')(A_d + I)⁻¹ B_d,
             // C = 2 C_d (A_d + I)⁻¹, D = D_d − C_d (A_d + I)⁻¹ B_d.
-            let ac = linalg::scale(2.0 / tp, linalg::solve(a_plus_i.as_ref(), (a - &id).as_ref(), what)?.as_ref());
+            let ac = linalg::scale(
+                2.0 / tp,
+                linalg::solve(a_plus_i.as_ref(), (a - &id).as_ref(), what)?.as_ref(),
+            );
             let x = linalg::solve(a_plus_i.as_ref(), b, what)?;
             let bc = linalg::scale(2.0 / tp, x.as_ref());
-            let cc = linalg::scale(2.0, linalg::solve_right(c, a_plus_i.as_ref(), what)?.as_ref());
+            let cc = linalg::scale(
+                2.0,
+                linalg::solve_right(c, a_plus_i.as_ref(), what)?.as_ref(),
+            );
             let dc = d - c * &x;
             sys.rebuild(ac, bc, cc, dc, Domain::Continuous)
         }
@@ -332,10 +344,14 @@ pub fn d2c_tf(g: &Tf, method: Method) -> Result<Tf> {
 /// ```
 pub fn pade(delay: f64, order: usize) -> Result<Tf> {
     if !(1..=10).contains(&order) {
-        return Err(ModelError::BadParameter(format!("Padé order must be 1..=10, got {order}")));
+        return Err(ModelError::BadParameter(format!(
+            "Padé order must be 1..=10, got {order}"
+        )));
     }
     if !(delay.is_finite() && delay >= 0.0) {
-        return Err(ModelError::BadParameter(format!("delay must be finite and >= 0, got {delay}")));
+        return Err(ModelError::BadParameter(format!(
+            "delay must be finite and >= 0, got {delay}"
+        )));
     }
     if delay == 0.0 {
         return Tf::new(&[1.0], &[1.0], Domain::Continuous);
@@ -348,6 +364,15 @@ pub fn pade(delay: f64, order: usize) -> Result<Tf> {
     // Descending powers: coefficient of s^k sits at index n − k.
     let lead = c[n];
     let den: Vec<f64> = (0..=n).rev().map(|k| c[k] / lead).collect();
-    let num: Vec<f64> = (0..=n).rev().map(|k| if k % 2 == 1 { -c[k] / lead } else { c[k] / lead }).collect();
+    let num: Vec<f64> = (0..=n)
+        .rev()
+        .map(|k| {
+            if k % 2 == 1 {
+                -c[k] / lead
+            } else {
+                c[k] / lead
+            }
+        })
+        .collect();
     Tf::new(&num, &den, Domain::Continuous)
 }

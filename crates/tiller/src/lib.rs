@@ -21,6 +21,7 @@
 #![warn(missing_docs)]
 
 pub mod analysis;
+pub mod bench;
 pub mod discretize;
 pub mod error;
 pub mod linalg;
@@ -30,3 +31,8 @@ pub mod rng;
 
 pub use error::ModelError;
 pub use faer::{c64, Mat, MatRef};
+
+// The README's Rust example is compiled and run as a doctest, so it stays true.
+#[cfg(doctest)]
+#[doc = include_str!("../../../README.md")]
+mod readme {}

@@ -16,19 +16,33 @@ fn m(rows: &[&[f64]]) -> Mat<f64> {
 }
 
 fn assert_close(what: &str, got: MatRef<f64>, want: &Mat<f64>, tol: f64) {
-    assert_eq!((got.nrows(), got.ncols()), (want.nrows(), want.ncols()), "{what}: shape");
+    assert_eq!(
+        (got.nrows(), got.ncols()),
+        (want.nrows(), want.ncols()),
+        "{what}: shape"
+    );
     for i in 0..want.nrows() {
         for j in 0..want.ncols() {
             let (g, w) = (got[(i, j)], want[(i, j)]);
-            assert!((g - w).abs() <= tol, "{what}[{i}][{j}]: got {g}, want {w} (tol {tol})");
+            assert!(
+                (g - w).abs() <= tol,
+                "{what}[{i}][{j}]: got {g}, want {w} (tol {tol})"
+            );
         }
     }
 }
 
 fn assert_vec(what: &str, got: &[f64], want: &[f64], tol: f64) {
-    assert_eq!(got.len(), want.len(), "{what}: length of {got:?} vs {want:?}");
+    assert_eq!(
+        got.len(),
+        want.len(),
+        "{what}: length of {got:?} vs {want:?}"
+    );
     for (k, (g, w)) in got.iter().zip(want).enumerate() {
-        assert!((g - w).abs() <= tol, "{what}[{k}]: got {g}, want {w} (tol {tol})");
+        assert!(
+            (g - w).abs() <= tol,
+            "{what}[{k}]: got {g}, want {w} (tol {tol})"
+        );
     }
 }
 
@@ -48,10 +62,26 @@ fn usv_xg0() -> UsvExpected {
     UsvExpected {
         xg: 0.0,
         mass: m(&[&[19.0, 0.0, 0.0], &[0.0, 35.2, 0.0], &[0.0, 0.0, 1.98]]),
-        a_c: m(&[&[-0.2105, 0.0, 0.0], &[0.0, -0.1705, 0.0], &[0.0, 0.0, -0.5051]]),
-        b_c: m(&[&[0.0526, 0.0, 0.0], &[0.0, 0.0284, 0.0], &[0.0, 0.0, 0.5051]]),
-        ad: m(&[&[0.9792, 0.0, 0.0], &[0.0, 0.9831, 0.0], &[0.0, 0.0, 0.9507]]),
-        bd: m(&[&[0.0052, 0.0, 0.0], &[0.0, 0.0028, 0.0], &[0.0, 0.0, 0.0493]]),
+        a_c: m(&[
+            &[-0.2105, 0.0, 0.0],
+            &[0.0, -0.1705, 0.0],
+            &[0.0, 0.0, -0.5051],
+        ]),
+        b_c: m(&[
+            &[0.0526, 0.0, 0.0],
+            &[0.0, 0.0284, 0.0],
+            &[0.0, 0.0, 0.5051],
+        ]),
+        ad: m(&[
+            &[0.9792, 0.0, 0.0],
+            &[0.0, 0.9831, 0.0],
+            &[0.0, 0.0, 0.9507],
+        ]),
+        bd: m(&[
+            &[0.0052, 0.0, 0.0],
+            &[0.0, 0.0028, 0.0],
+            &[0.0, 0.0, 0.0493],
+        ]),
         tf_num: vec![
             vec![vec![0.0526], vec![0.0], vec![0.0]],
             vec![vec![0.0], vec![0.0284], vec![0.0]],
@@ -70,11 +100,31 @@ fn usv_full() -> UsvExpected {
     let d2 = vec![1.0, 0.6803, 0.0867];
     UsvExpected {
         xg: -0.04,
-        mass: m(&[&[19.0, 0.0, 0.0], &[0.0, 35.2, -0.704], &[0.0, -0.704, 1.98]]),
-        a_c: m(&[&[-0.2105, 0.0, 0.0], &[0.0, -0.1717, -0.0102], &[0.0, -0.0610, -0.5087]]),
-        b_c: m(&[&[0.0526, 0.0, 0.0], &[0.0, 0.0286, 0.0102], &[0.0, 0.0102, 0.5087]]),
-        ad: m(&[&[0.9792, 0.0, 0.0], &[0.0, 0.9830, -0.0010], &[0.0, -0.0059, 0.9504]]),
-        bd: m(&[&[0.0052, 0.0, 0.0], &[0.0, 0.0028, 0.0010], &[0.0, 0.0010, 0.0496]]),
+        mass: m(&[
+            &[19.0, 0.0, 0.0],
+            &[0.0, 35.2, -0.704],
+            &[0.0, -0.704, 1.98],
+        ]),
+        a_c: m(&[
+            &[-0.2105, 0.0, 0.0],
+            &[0.0, -0.1717, -0.0102],
+            &[0.0, -0.0610, -0.5087],
+        ]),
+        b_c: m(&[
+            &[0.0526, 0.0, 0.0],
+            &[0.0, 0.0286, 0.0102],
+            &[0.0, 0.0102, 0.5087],
+        ]),
+        ad: m(&[
+            &[0.9792, 0.0, 0.0],
+            &[0.0, 0.9830, -0.0010],
+            &[0.0, -0.0059, 0.9504],
+        ]),
+        bd: m(&[
+            &[0.0052, 0.0, 0.0],
+            &[0.0, 0.0028, 0.0010],
+            &[0.0, 0.0010, 0.0496],
+        ]),
         tf_num: vec![
             vec![vec![0.0526], vec![0.0], vec![0.0]],
             // The printed 0.0144 is 0.014451 truncated; 5e-4 absolute covers it.
@@ -103,8 +153,18 @@ fn check_usv(e: UsvExpected) {
     for i in 0..3 {
         for j in 0..3 {
             let t = g.get(i, j);
-            assert_vec(&format!("num({i},{j})"), t.num().coeffs(), &e.tf_num[i][j], PRINTED);
-            assert_vec(&format!("den({i},{j})"), t.den().coeffs(), &e.tf_den[i][j], PRINTED);
+            assert_vec(
+                &format!("num({i},{j})"),
+                t.num().coeffs(),
+                &e.tf_num[i][j],
+                PRINTED,
+            );
+            assert_vec(
+                &format!("den({i},{j})"),
+                t.den().coeffs(),
+                &e.tf_den[i][j],
+                PRINTED,
+            );
         }
     }
 }
@@ -134,7 +194,12 @@ fn helicopter() -> StateSpace {
         &[-0.16821, 0.41685, 0.43939, 0.34065],
         &[0.05298, -1.15616, 0.12515, -0.01020],
     ]);
-    let b = m(&[&[0.05586, -0.03637], &[-0.00944, 0.11051], &[0.80150, -1.06704], &[-0.20499, 1.77447]]);
+    let b = m(&[
+        &[0.05586, -0.03637],
+        &[-0.00944, 0.11051],
+        &[0.80150, -1.06704],
+        &[-0.20499, 1.77447],
+    ]);
     let c = m(&[&[1.0, 0.0, 0.0, 0.0], &[0.0, 1.0, 0.0, 0.0]]);
     StateSpace::new(a, b, c, Mat::zeros(2, 2), Domain::discrete(0.05).unwrap()).unwrap()
 }
@@ -155,16 +220,34 @@ fn bench_c2d_and_d2c() {
     let ct = Tf::new(&[0.1701], &[1.0, 0.2673], Domain::Continuous).unwrap();
     let dt = c2d_tf(&ct, 0.01, Method::Zoh).unwrap();
     // eq. (4.4)/(4.5): 0.001699/(z − 0.99733).
-    assert!((dt.num().coeffs()[0] - 0.001699).abs() < 5e-7, "{:?}", dt.num());
-    assert!((dt.den().coeffs()[1] + 0.99733).abs() < 5e-6, "{:?}", dt.den());
+    assert!(
+        (dt.num().coeffs()[0] - 0.001699).abs() < 5e-7,
+        "{:?}",
+        dt.num()
+    );
+    assert!(
+        (dt.den().coeffs()[1] + 0.99733).abs() < 5e-6,
+        "{:?}",
+        dt.den()
+    );
     // d2c of the *printed* 0.001699/(z − 0.9973) gives s = ln(0.9973)/0.01 = −0.27037, not the
     // thesis's −0.2673: the thesis converted the unrounded pole 0.99733 of eq. (4.4).
-    let printed = Tf::new(&[0.001699], &[1.0, -0.9973], Domain::discrete(0.01).unwrap()).unwrap();
+    let printed = Tf::new(
+        &[0.001699],
+        &[1.0, -0.9973],
+        Domain::discrete(0.01).unwrap(),
+    )
+    .unwrap();
     let back = d2c_tf(&printed, Method::Zoh).unwrap();
     let pole = back.poles().unwrap()[0];
     assert!((pole.re + 0.27037).abs() < 5e-6 && pole.im == 0.0, "{pole}");
     // and the unrounded pole gives the thesis's value
-    let unrounded = Tf::new(&[0.001699], &[1.0, -0.99733], Domain::discrete(0.01).unwrap()).unwrap();
+    let unrounded = Tf::new(
+        &[0.001699],
+        &[1.0, -0.99733],
+        Domain::discrete(0.01).unwrap(),
+    )
+    .unwrap();
     let p2 = d2c_tf(&unrounded, Method::Zoh).unwrap().poles().unwrap()[0];
     assert!((p2.re + 0.2673).abs() < 5e-4, "{p2}");
     // state-space d2c gives the same pole

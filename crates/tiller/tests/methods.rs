@@ -4,7 +4,9 @@
 use tiller::analysis::{ctrb_rank, is_detectable, is_stabilizable, obsv_rank};
 use tiller::discretize::{c2d, c2d_tf, d2c, pade, Method};
 use tiller::linalg::{diag, from_rows};
-use tiller::lti::{append, feedback, minreal, parallel, series, ss2tf, tf2ss, Domain, FeedbackSign, StateSpace, Tf};
+use tiller::lti::{
+    append, feedback, minreal, parallel, series, ss2tf, tf2ss, Domain, FeedbackSign, StateSpace, Tf,
+};
 use tiller::{c64, ModelError};
 
 fn tf(num: &[f64], den: &[f64]) -> Tf {
@@ -34,9 +36,19 @@ fn first_order_closed_forms() {
     let be = c2d(&g, t, Method::Backward).unwrap();
     assert!((be.a()[(0, 0)] - 1.0 / (1.0 + a * t)).abs() < 1e-15);
     // All of them keep the DC gain 1/a except none: check each.
-    for m in [Method::Zoh, Method::Foh, Method::Tustin { prewarp: None }, Method::Euler, Method::Backward, Method::Matched] {
+    for m in [
+        Method::Zoh,
+        Method::Foh,
+        Method::Tustin { prewarp: None },
+        Method::Euler,
+        Method::Backward,
+        Method::Matched,
+    ] {
         let gd = c2d(&g, t, m).unwrap();
-        assert!((gd.dcgain().unwrap()[(0, 0)] - 1.0 / a).abs() < 1e-13, "{m:?}");
+        assert!(
+            (gd.dcgain().unwrap()[(0, 0)] - 1.0 / a).abs() < 1e-13,
+            "{m:?}"
+        );
         assert_eq!(gd.ts(), Some(t));
     }
 }
@@ -72,7 +84,14 @@ fn tustin_is_the_bilinear_substitution_with_prewarp() {
     let s = (z - 1.0) / (z + 1.0) * (2.0 / t);
     assert!(close(gd0.eval(z).unwrap(), g.eval(s).unwrap(), 1e-12));
     // An out-of-range prewarp is refused.
-    assert!(c2d_tf(&g, t, Method::Tustin { prewarp: Some(100.0) }).is_err());
+    assert!(c2d_tf(
+        &g,
+        t,
+        Method::Tustin {
+            prewarp: Some(100.0)
+        }
+    )
+    .is_err());
 }
 
 #[test]
@@ -84,7 +103,9 @@ fn matched_keeps_dc_gain_and_maps_roots() {
     assert!((gd.dcgain().unwrap() - 1.0 / 6.0).abs() < 1e-14);
     assert!((gd.zeros().unwrap()[0].re - (-t).exp()).abs() < 1e-14);
     let p = gd.poles().unwrap();
-    assert!((p[0].re - (-3.0 * t).exp()).abs() < 1e-14 && (p[1].re - (-2.0 * t).exp()).abs() < 1e-14);
+    assert!(
+        (p[0].re - (-3.0 * t).exp()).abs() < 1e-14 && (p[1].re - (-2.0 * t).exp()).abs() < 1e-14
+    );
     // An integrator: 1/(s (s + 1)) must match the low-frequency asymptote 1/s against T/(z − 1).
     let gi = tf(&[1.0], &[1.0, 1.0, 0.0]);
     let gdi = c2d_tf(&gi, t, Method::Matched).unwrap();
@@ -92,8 +113,18 @@ fn matched_keeps_dc_gain_and_maps_roots() {
     let ratio = gdi.eval(c64::new(1.0 + eps, 0.0)).unwrap().re / (t / eps);
     assert!((ratio - 1.0).abs() < 1e-3, "{ratio}");
     // MIMO is refused.
-    let mimo = StateSpace::new(diag(&[-1.0]), from_rows(&[vec![1.0, 1.0]]).unwrap(), diag(&[1.0]), from_rows(&[vec![0.0, 0.0]]).unwrap(), Domain::Continuous).unwrap();
-    assert!(matches!(c2d(&mimo, 0.1, Method::Matched), Err(ModelError::Unsupported(_))));
+    let mimo = StateSpace::new(
+        diag(&[-1.0]),
+        from_rows(&[vec![1.0, 1.0]]).unwrap(),
+        diag(&[1.0]),
+        from_rows(&[vec![0.0, 0.0]]).unwrap(),
+        Domain::Continuous,
+    )
+    .unwrap();
+    assert!(matches!(
+        c2d(&mimo, 0.1, Method::Matched),
+        Err(ModelError::Unsupported(_))
+    ));
 }
 
 #[test]
@@ -115,18 +146,30 @@ fn zoh_block_scaling_is_exact() {
     // Large B relative to A must give the same Γ as the unscaled block exponential.
     let a = from_rows(&[vec![-0.01, 0.0], vec![0.0, -0.02]]).unwrap();
     let b = from_rows(&[vec![1e4], vec![-3e3]]).unwrap();
-    let sys = StateSpace::new(a, b, diag(&[1.0, 1.0]), from_rows(&[vec![0.0], vec![0.0]]).unwrap(), Domain::Continuous).unwrap();
+    let sys = StateSpace::new(
+        a,
+        b,
+        diag(&[1.0, 1.0]),
+        from_rows(&[vec![0.0], vec![0.0]]).unwrap(),
+        Domain::Continuous,
+    )
+    .unwrap();
     let t = 0.5;
     let gd = c2d(&sys, t, Method::Zoh).unwrap();
     for (i, (ai, bi)) in [(-0.01f64, 1e4f64), (-0.02, -3e3)].iter().enumerate() {
         let want = bi * ((ai * t).exp() - 1.0) / ai;
-        assert!((gd.b()[(i, 0)] - want).abs() <= 1e-14 * want.abs(), "{} vs {want}", gd.b()[(i, 0)]);
+        assert!(
+            (gd.b()[(i, 0)] - want).abs() <= 1e-14 * want.abs(),
+            "{} vs {want}",
+            gd.b()[(i, 0)]
+        );
     }
 }
 
 #[test]
 fn d2c_errors() {
-    let neg = tf2ss(&Tf::new(&[1.0], &[1.0, 0.5], Domain::discrete(0.1).unwrap()).unwrap()).unwrap();
+    let neg =
+        tf2ss(&Tf::new(&[1.0], &[1.0, 0.5], Domain::discrete(0.1).unwrap()).unwrap()).unwrap();
     let e = d2c(&neg, Method::Zoh).unwrap_err();
     assert!(e.to_string().contains("-5.0"), "{e}");
     let m1 = tf2ss(&Tf::new(&[1.0], &[1.0, 1.0], Domain::discrete(0.1).unwrap()).unwrap()).unwrap();
@@ -144,13 +187,20 @@ fn pade_orders() {
         let p = pade(l, n).unwrap();
         for w in [0.01, 0.1, 1.0, 10.0] {
             let h = p.eval(c64::new(0.0, w)).unwrap();
-            assert!((h.norm() - 1.0).abs() < 1e-9, "order {n} at {w}: |h| = {}", h.norm());
+            assert!(
+                (h.norm() - 1.0).abs() < 1e-9,
+                "order {n} at {w}: |h| = {}",
+                h.norm()
+            );
         }
         let w = 0.2;
         let h = p.eval(c64::new(0.0, w)).unwrap();
         let exact = c64::new(0.0, -w * l).exp();
         // The phase error of an [n/n] approximant is O((ωL)^(2n+1)).
-        assert!((h - exact).norm() < 0.01f64.max((w * l).powi(2 * n as i32 + 1)), "order {n}");
+        assert!(
+            (h - exact).norm() < 0.01f64.max((w * l).powi(2 * n as i32 + 1)),
+            "order {n}"
+        );
     }
     assert!(pade(1.0, 0).is_err() && pade(1.0, 11).is_err() && pade(-1.0, 2).is_err());
 }
@@ -159,7 +209,10 @@ fn pade_orders() {
 fn interconnections_match_transfer_algebra() {
     let g1 = siso(&[1.0, 3.0], &[1.0, 2.0, 5.0]);
     let g2 = siso(&[2.0, 1.0], &[1.0, 4.0]); // biproper: direct feedthrough 2
-    let (t1, t2) = (tf(&[1.0, 3.0], &[1.0, 2.0, 5.0]), tf(&[2.0, 1.0], &[1.0, 4.0]));
+    let (t1, t2) = (
+        tf(&[1.0, 3.0], &[1.0, 2.0, 5.0]),
+        tf(&[2.0, 1.0], &[1.0, 4.0]),
+    );
     let s = c64::new(0.4, 1.3);
     let check = |sys: &StateSpace, want: c64| {
         let got = sys.eval(s).unwrap()[(0, 0)];
@@ -168,19 +221,35 @@ fn interconnections_match_transfer_algebra() {
     let (h1, h2) = (t1.eval(s).unwrap(), t2.eval(s).unwrap());
     check(&series(&g1, &g2).unwrap(), h1 * h2);
     check(&parallel(&g1, &g2).unwrap(), h1 + h2);
-    check(&feedback(&g1, &g2, FeedbackSign::Negative).unwrap(), h1 / (1.0 + h1 * h2));
-    check(&feedback(&g2, &g1, FeedbackSign::Positive).unwrap(), h2 / (1.0 - h2 * h1));
+    check(
+        &feedback(&g1, &g2, FeedbackSign::Negative).unwrap(),
+        h1 / (1.0 + h1 * h2),
+    );
+    check(
+        &feedback(&g2, &g1, FeedbackSign::Positive).unwrap(),
+        h2 / (1.0 - h2 * h1),
+    );
     let ap = append(&g1, &g2).unwrap();
     assert_eq!((ap.p(), ap.m(), ap.n()), (2, 2, 3));
     assert!(close(ap.eval(s).unwrap()[(1, 1)], h2, 1e-12));
     assert_eq!(ap.eval(s).unwrap()[(0, 1)], c64::new(0.0, 0.0));
     // The transfer-function algebra agrees.
-    assert!(close(t1.feedback(&t2).unwrap().eval(s).unwrap(), h1 / (1.0 + h1 * h2), 1e-12));
+    assert!(close(
+        t1.feedback(&t2).unwrap().eval(s).unwrap(),
+        h1 / (1.0 + h1 * h2),
+        1e-12
+    ));
     // Domains never mix.
     let gd = c2d(&g1, 0.1, Method::Zoh).unwrap();
-    assert!(matches!(series(&g1, &gd), Err(ModelError::DomainMismatch { .. })));
+    assert!(matches!(
+        series(&g1, &gd),
+        Err(ModelError::DomainMismatch { .. })
+    ));
     let gd2 = c2d(&g1, 0.2, Method::Zoh).unwrap();
-    assert!(matches!(parallel(&gd, &gd2), Err(ModelError::DomainMismatch { .. })));
+    assert!(matches!(
+        parallel(&gd, &gd2),
+        Err(ModelError::DomainMismatch { .. })
+    ));
     // An ill-posed algebraic loop: D1 D2 = 1 with positive feedback.
     let one = StateSpace::gain(diag(&[1.0]), Domain::Continuous).unwrap();
     assert!(feedback(&one, &one, FeedbackSign::Positive).is_err());
@@ -193,7 +262,10 @@ fn zeros_and_minreal() {
     let g = siso(num.coeffs(), &[1.0, 12.0, 47.0, 60.0]);
     let z = g.zeros().unwrap();
     assert_eq!(z.len(), 2);
-    assert!(close(z[0], c64::new(-1.0, 0.0), 1e-10) && close(z[1], c64::new(2.0, 0.0), 1e-10), "{z:?}");
+    assert!(
+        close(z[0], c64::new(-1.0, 0.0), 1e-10) && close(z[1], c64::new(2.0, 0.0), 1e-10),
+        "{z:?}"
+    );
     // A square MIMO system with a known zero: diag((s + 1)/(s + 2), 1/(s + 3)) has its zero at −1.
     let m = append(&siso(&[1.0, 1.0], &[1.0, 2.0]), &siso(&[1.0], &[1.0, 3.0])).unwrap();
     let zm = m.zeros().unwrap();
@@ -214,29 +286,79 @@ fn structure_tests() {
     let a = diag(&[1.0, -2.0]);
     let b = from_rows(&[vec![1.0], vec![0.0]]).unwrap();
     let c = from_rows(&[vec![1.0, 1.0]]).unwrap();
-    let sys = StateSpace::new(a.clone(), b.clone(), c, from_rows(&[vec![0.0]]).unwrap(), Domain::Continuous).unwrap();
+    let sys = StateSpace::new(
+        a.clone(),
+        b.clone(),
+        c,
+        from_rows(&[vec![0.0]]).unwrap(),
+        Domain::Continuous,
+    )
+    .unwrap();
     assert_eq!(ctrb_rank(&sys, None).unwrap(), 1);
     assert_eq!(obsv_rank(&sys, None).unwrap(), 2);
     assert!(is_stabilizable(&sys).unwrap());
     // The unstable mode unobservable: not detectable.
     let c2 = from_rows(&[vec![0.0, 1.0]]).unwrap();
-    let sys2 = StateSpace::new(a, b, c2, from_rows(&[vec![0.0]]).unwrap(), Domain::Continuous).unwrap();
+    let sys2 = StateSpace::new(
+        a,
+        b,
+        c2,
+        from_rows(&[vec![0.0]]).unwrap(),
+        Domain::Continuous,
+    )
+    .unwrap();
     assert!(!is_detectable(&sys2).unwrap());
 }
 
 #[test]
 fn construction_errors_name_the_matrix() {
     let ok = diag(&[1.0]);
-    let e = StateSpace::new(from_rows(&[vec![1.0, 2.0]]).unwrap(), ok.clone(), ok.clone(), ok.clone(), Domain::Continuous).unwrap_err();
+    let e = StateSpace::new(
+        from_rows(&[vec![1.0, 2.0]]).unwrap(),
+        ok.clone(),
+        ok.clone(),
+        ok.clone(),
+        Domain::Continuous,
+    )
+    .unwrap_err();
     assert!(e.to_string().starts_with("A must be"), "{e}");
-    let e = StateSpace::new(ok.clone(), diag(&[1.0, 1.0]), ok.clone(), ok.clone(), Domain::Continuous).unwrap_err();
+    let e = StateSpace::new(
+        ok.clone(),
+        diag(&[1.0, 1.0]),
+        ok.clone(),
+        ok.clone(),
+        Domain::Continuous,
+    )
+    .unwrap_err();
     assert!(e.to_string().starts_with("B must be 1x"), "{e}");
-    let e = StateSpace::new(diag(&[f64::NAN]), ok.clone(), ok.clone(), ok.clone(), Domain::Continuous).unwrap_err();
+    let e = StateSpace::new(
+        diag(&[f64::NAN]),
+        ok.clone(),
+        ok.clone(),
+        ok.clone(),
+        Domain::Continuous,
+    )
+    .unwrap_err();
     assert_eq!(e.to_string(), "A[0][0] is not finite (NaN)");
-    assert!(StateSpace::new(ok.clone(), ok.clone(), ok.clone(), ok.clone(), Domain::Discrete(0.0)).is_err());
+    assert!(StateSpace::new(
+        ok.clone(),
+        ok.clone(),
+        ok.clone(),
+        ok.clone(),
+        Domain::Discrete(0.0)
+    )
+    .is_err());
     assert!(Tf::new(&[1.0], &[0.0, 1.0], Domain::Continuous).is_err());
     let e = siso(&[1.0], &[1.0, 0.0]).dcgain().unwrap_err();
     assert!(e.to_string().contains("pole at s = 0"), "{e}");
-    let named = siso(&[1.0], &[1.0, 1.0]).with_names(Some(vec!["a".into(), "b".into()]), None, None);
-    assert!(matches!(named, Err(ModelError::Names { what: "state_names", got: 2, expected: 1 })));
+    let named =
+        siso(&[1.0], &[1.0, 1.0]).with_names(Some(vec!["a".into(), "b".into()]), None, None);
+    assert!(matches!(
+        named,
+        Err(ModelError::Names {
+            what: "state_names",
+            got: 2,
+            expected: 1
+        })
+    ));
 }

@@ -13,11 +13,23 @@ use tiller::{c64, Mat};
 fn stable_model(seed: u64, n: usize, m: usize, p: usize) -> StateSpace {
     let mut r = Rng::new(seed);
     let mut a = linalg::scale(1.0 / (n as f64).sqrt(), r.randn(n, n).as_ref());
-    let shift = linalg::eigenvalues(a.as_ref()).unwrap().iter().fold(f64::MIN, |acc, z| acc.max(z.re)) + 0.1 + r.uniform();
+    let shift = linalg::eigenvalues(a.as_ref())
+        .unwrap()
+        .iter()
+        .fold(f64::MIN, |acc, z| acc.max(z.re))
+        + 0.1
+        + r.uniform();
     for i in 0..n {
         a[(i, i)] -= shift;
     }
-    StateSpace::new(a, r.randn(n, m), r.randn(p, n), r.randn(p, m), Domain::Continuous).unwrap()
+    StateSpace::new(
+        a,
+        r.randn(n, m),
+        r.randn(p, n),
+        r.randn(p, m),
+        Domain::Continuous,
+    )
+    .unwrap()
 }
 
 fn rel_diff(a: &Mat<f64>, b: tiller::MatRef<f64>) -> f64 {

@@ -39,7 +39,11 @@ fn check_spectrum(a: MatRef<f64>, what: &str) -> Result<()> {
             return Err(ModelError::Singular(format!(
                 "{what} has the real eigenvalue {:.6e} <= 0: no real principal {}",
                 z.re,
-                if what.contains("logarithm") { "logarithm" } else { "square root" }
+                if what.contains("logarithm") {
+                    "logarithm"
+                } else {
+                    "square root"
+                }
             )));
         }
     }
@@ -209,7 +213,12 @@ mod tests {
 
     #[test]
     fn exp_log_round_trip_defective() {
-        let a = from_rows(&[vec![-0.2, 1.0, 0.0], vec![0.0, -0.2, 1.0], vec![0.0, 0.0, -0.2]]).unwrap();
+        let a = from_rows(&[
+            vec![-0.2, 1.0, 0.0],
+            vec![0.0, -0.2, 1.0],
+            vec![0.0, 0.0, -0.2],
+        ])
+        .unwrap();
         let l = logm(expm(a.as_ref()).unwrap().as_ref()).unwrap();
         assert!(crate::linalg::norm_max((&l - &a).as_ref()) < 1e-12);
     }

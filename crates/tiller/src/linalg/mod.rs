@@ -4,11 +4,11 @@
 mod expm;
 mod logm;
 
-pub use expm::expm;
+pub use expm::{expm, expm_zoh};
 pub use logm::{logm, sqrtm};
 
 use crate::error::{ModelError, Result};
-use faer::linalg::solvers::{DenseSolveCore, Solve};
+use faer::linalg::solvers::Solve;
 use faer::{c64, Mat, MatRef};
 
 /// Builds a matrix from rows; every row must have the same length.
@@ -46,12 +46,16 @@ pub fn diag(d: &[f64]) -> Mat<f64> {
 /// `[[a, b], [c, d]]` from four blocks with matching sizes.
 pub fn block2(a: MatRef<f64>, b: MatRef<f64>, c: MatRef<f64>, d: MatRef<f64>) -> Mat<f64> {
     let (r1, c1) = (a.nrows(), a.ncols());
-    debug_assert!(b.nrows() == r1 && c.ncols() == c1 && d.nrows() == c.nrows() && d.ncols() == b.ncols());
+    debug_assert!(
+        b.nrows() == r1 && c.ncols() == c1 && d.nrows() == c.nrows() && d.ncols() == b.ncols()
+    );
     let mut m = Mat::zeros(r1 + c.nrows(), c1 + b.ncols());
     m.as_mut().submatrix_mut(0, 0, r1, c1).copy_from(a);
     m.as_mut().submatrix_mut(0, c1, r1, b.ncols()).copy_from(b);
     m.as_mut().submatrix_mut(r1, 0, c.nrows(), c1).copy_from(c);
-    m.as_mut().submatrix_mut(r1, c1, d.nrows(), d.ncols()).copy_from(d);
+    m.as_mut()
+        .submatrix_mut(r1, c1, d.nrows(), d.ncols())
+        .copy_from(d);
     m
 }
 
@@ -59,8 +63,12 @@ pub fn block2(a: MatRef<f64>, b: MatRef<f64>, c: MatRef<f64>, d: MatRef<f64>) ->
 pub fn hcat(a: MatRef<f64>, b: MatRef<f64>) -> Mat<f64> {
     debug_assert_eq!(a.nrows(), b.nrows());
     let mut m = Mat::zeros(a.nrows(), a.ncols() + b.ncols());
-    m.as_mut().submatrix_mut(0, 0, a.nrows(), a.ncols()).copy_from(a);
-    m.as_mut().submatrix_mut(0, a.ncols(), b.nrows(), b.ncols()).copy_from(b);
+    m.as_mut()
+        .submatrix_mut(0, 0, a.nrows(), a.ncols())
+        .copy_from(a);
+    m.as_mut()
+        .submatrix_mut(0, a.ncols(), b.nrows(), b.ncols())
+        .copy_from(b);
     m
 }
 
@@ -68,15 +76,21 @@ pub fn hcat(a: MatRef<f64>, b: MatRef<f64>) -> Mat<f64> {
 pub fn vcat(a: MatRef<f64>, b: MatRef<f64>) -> Mat<f64> {
     debug_assert_eq!(a.ncols(), b.ncols());
     let mut m = Mat::zeros(a.nrows() + b.nrows(), a.ncols());
-    m.as_mut().submatrix_mut(0, 0, a.nrows(), a.ncols()).copy_from(a);
-    m.as_mut().submatrix_mut(a.nrows(), 0, b.nrows(), b.ncols()).copy_from(b);
+    m.as_mut()
+        .submatrix_mut(0, 0, a.nrows(), a.ncols())
+        .copy_from(a);
+    m.as_mut()
+        .submatrix_mut(a.nrows(), 0, b.nrows(), b.ncols())
+        .copy_from(b);
     m
 }
 
 /// Block-diagonal `diag(a, b)`.
 pub fn blkdiag(a: MatRef<f64>, b: MatRef<f64>) -> Mat<f64> {
     let mut m = Mat::zeros(a.nrows() + b.nrows(), a.ncols() + b.ncols());
-    m.as_mut().submatrix_mut(0, 0, a.nrows(), a.ncols()).copy_from(a);
+    m.as_mut()
+        .submatrix_mut(0, 0, a.nrows(), a.ncols())
+        .copy_from(a);
     m.as_mut()
         .submatrix_mut(a.nrows(), a.ncols(), b.nrows(), b.ncols())
         .copy_from(b);
@@ -110,7 +124,10 @@ pub fn norm2(a: MatRef<f64>) -> f64 {
     if a.nrows() == 0 || a.ncols() == 0 {
         return 0.0;
     }
-    a.singular_values().ok().and_then(|s| s.first().copied()).unwrap_or(f64::NAN)
+    a.singular_values()
+        .ok()
+        .and_then(|s| s.first().copied())
+        .unwrap_or(f64::NAN)
 }
 
 /// True when every entry is finite.
@@ -118,32 +135,95 @@ pub fn all_finite(a: MatRef<f64>) -> bool {
     (0..a.ncols()).all(|j| (0..a.nrows()).all(|i| a[(i, j)].is_finite()))
 }
 
-/// Reciprocal condition number in the 1-norm, estimated from an explicit inverse.
-/// Adequate for the small matrices of control design; `0` for a singular matrix.
+/// An LU factorisation with partial pivoting and its estimated reciprocal condition
+/// number in the 1-norm (Hager's estimator, as LAPACK's `dgecon`, from a few extra
+/// triangular solves).
+pub struct Lu {
+    lu: faer::linalg::solvers::PartialPivLu<f64>,
+    rcond: f64,
+}
+
+impl Lu {
+    /// Factors `a`; errors naming `what` when `a` is singular to working precision
+    /// (rcond below the unit roundoff).
+    pub fn new(a: MatRef<f64>, what: &str) -> Result<Lu> {
+        let n = a.nrows();
+        let lu = a.partial_piv_lu();
+        let anorm = norm1(a);
+        let rcond = if n == 0 {
+            1.0
+        } else if anorm == 0.0 || !anorm.is_finite() {
+            0.0
+        } else {
+            let inv_norm = hager_inverse_norm1(&lu, n);
+            if inv_norm.is_finite() && inv_norm > 0.0 {
+                1.0 / (anorm * inv_norm)
+            } else {
+                0.0
+            }
+        };
+        if rcond < f64::EPSILON {
+            return Err(ModelError::Singular(format!(
+                "{what} is singular to working precision (rcond = {rcond:.3e})"
+            )));
+        }
+        Ok(Lu { lu, rcond })
+    }
+
+    /// Estimated reciprocal condition number.
+    pub fn rcond(&self) -> f64 {
+        self.rcond
+    }
+
+    /// Solves `a x = b`.
+    pub fn solve(&self, b: MatRef<f64>) -> Mat<f64> {
+        self.lu.solve(b)
+    }
+
+    /// Solves `aᵀ x = b`.
+    pub fn solve_transpose(&self, b: MatRef<f64>) -> Mat<f64> {
+        self.lu.solve_transpose(b)
+    }
+}
+
+/// Hager's (1984) estimate of ‖A⁻¹‖₁ from an LU factorisation of A.
+fn hager_inverse_norm1(lu: &faer::linalg::solvers::PartialPivLu<f64>, n: usize) -> f64 {
+    let mut x = Mat::<f64>::from_fn(n, 1, |_, _| 1.0 / n as f64);
+    let mut est = 0.0;
+    for _ in 0..5 {
+        let y = lu.solve(&x);
+        est = (0..n).map(|i| y[(i, 0)].abs()).sum::<f64>();
+        if !est.is_finite() {
+            return f64::INFINITY;
+        }
+        let xi = Mat::<f64>::from_fn(n, 1, |i, _| if y[(i, 0)] >= 0.0 { 1.0 } else { -1.0 });
+        let z = lu.solve_transpose(&xi);
+        let (mut jmax, mut zmax) = (0, 0.0);
+        let mut ztx = 0.0;
+        for i in 0..n {
+            ztx += z[(i, 0)] * x[(i, 0)];
+            if z[(i, 0)].abs() > zmax {
+                zmax = z[(i, 0)].abs();
+                jmax = i;
+            }
+        }
+        if zmax <= ztx {
+            break;
+        }
+        x = Mat::<f64>::zeros(n, 1);
+        x[(jmax, 0)] = 1.0;
+    }
+    est
+}
+
+/// Reciprocal condition number in the 1-norm (estimated); `0` for a singular matrix.
 pub fn rcond(a: MatRef<f64>) -> f64 {
-    let n = a.nrows();
-    if n == 0 {
-        return 1.0;
-    }
-    let inv = a.partial_piv_lu().inverse();
-    let ni = norm1(inv.as_ref());
-    let na = norm1(a);
-    if !ni.is_finite() || ni == 0.0 || na == 0.0 {
-        0.0
-    } else {
-        1.0 / (na * ni)
-    }
+    Lu::new(a, "").map_or(0.0, |lu| lu.rcond())
 }
 
 /// Solves `a x = b`; errors with `what` when `a` is singular to working precision.
 pub fn solve(a: MatRef<f64>, b: MatRef<f64>, what: &str) -> Result<Mat<f64>> {
-    let rc = rcond(a);
-    if rc < f64::EPSILON {
-        return Err(ModelError::Singular(format!(
-            "{what} is singular to working precision (rcond = {rc:.3e})"
-        )));
-    }
-    let x = a.partial_piv_lu().solve(b);
+    let x = Lu::new(a, what)?.solve(b);
     if !all_finite(x.as_ref()) {
         return Err(ModelError::Singular(format!("{what} is singular")));
     }
@@ -152,7 +232,9 @@ pub fn solve(a: MatRef<f64>, b: MatRef<f64>, what: &str) -> Result<Mat<f64>> {
 
 /// Solves `x a = b` (right division `b / a`).
 pub fn solve_right(b: MatRef<f64>, a: MatRef<f64>, what: &str) -> Result<Mat<f64>> {
-    Ok(solve(a.transpose(), b.transpose(), what)?.transpose().to_owned())
+    Ok(solve(a.transpose(), b.transpose(), what)?
+        .transpose()
+        .to_owned())
 }
 
 /// Inverse; errors with `what` when `a` is singular.
@@ -244,6 +326,9 @@ pub fn sort_complex(v: &mut [c64]) {
     v.sort_by(|a, b| {
         a.re.partial_cmp(&b.re)
             .unwrap_or(core::cmp::Ordering::Equal)
-            .then(a.im.partial_cmp(&b.im).unwrap_or(core::cmp::Ordering::Equal))
+            .then(
+                a.im.partial_cmp(&b.im)
+                    .unwrap_or(core::cmp::Ordering::Equal),
+            )
     });
 }

@@ -36,7 +36,12 @@ fn controllable_basis(a: MatRef<f64>, b: MatRef<f64>, rtol: f64) -> Result<Mat<f
 }
 
 /// Restricts (A, B, C) to the subspace spanned by the orthonormal columns of `v`.
-fn project(a: MatRef<f64>, b: MatRef<f64>, c: MatRef<f64>, v: MatRef<f64>) -> (Mat<f64>, Mat<f64>, Mat<f64>) {
+fn project(
+    a: MatRef<f64>,
+    b: MatRef<f64>,
+    c: MatRef<f64>,
+    v: MatRef<f64>,
+) -> (Mat<f64>, Mat<f64>, Mat<f64>) {
     (v.transpose() * a * v, v.transpose() * b, c * v)
 }
 
@@ -62,8 +67,16 @@ pub fn minreal(sys: &StateSpace, rtol: Option<f64>) -> Result<StateSpace> {
     let vo = controllable_basis(a1.transpose(), c1.transpose(), rtol)?;
     let (a2, b2, c2) = project(a1.as_ref(), b1.as_ref(), c1.as_ref(), vo.as_ref());
     let mut out = StateSpace::new(a2, b2, c2, sys.d().to_owned(), sys.domain())?;
-    let states = if out.n() == n { sys.state_names().to_vec() } else { default_names("x", out.n()) };
-    out.set_names_unchecked(states, sys.input_names().to_vec(), sys.output_names().to_vec());
+    let states = if out.n() == n {
+        sys.state_names().to_vec()
+    } else {
+        default_names("x", out.n())
+    };
+    out.set_names_unchecked(
+        states,
+        sys.input_names().to_vec(),
+        sys.output_names().to_vec(),
+    );
     Ok(out)
 }
 
@@ -76,7 +89,13 @@ fn channel_tf(sys: &StateSpace, i: usize, j: usize, rtol: f64) -> Result<Tf> {
     let b = sys.b().submatrix(0, j, sys.n(), 1).to_owned();
     let c = sys.c().submatrix(i, 0, 1, sys.n()).to_owned();
     let d = sys.d()[(i, j)];
-    let ch = StateSpace::new(sys.a().to_owned(), b, c, Mat::from_fn(1, 1, |_, _| d), sys.domain())?;
+    let ch = StateSpace::new(
+        sys.a().to_owned(),
+        b,
+        c,
+        Mat::from_fn(1, 1, |_, _| d),
+        sys.domain(),
+    )?;
     let ch = minreal(&ch, Some(rtol))?;
     if ch.n() == 0 {
         return Tf::new(&[d], &[1.0], sys.domain());
@@ -85,9 +104,23 @@ fn channel_tf(sys: &StateSpace, i: usize, j: usize, rtol: f64) -> Result<Tf> {
     let abc = ch.a() - ch.b() * ch.c();
     let p_abc = Poly::from_roots(&linalg::eigenvalues(abc.as_ref())?);
     let num = p_abc.sub(&den).add(&den.scale(d));
-    let scale = p_abc.coeffs().iter().chain(den.coeffs()).fold(0.0f64, |m, c| m.max(c.abs())) * d.abs().max(1.0);
+    let scale = p_abc
+        .coeffs()
+        .iter()
+        .chain(den.coeffs())
+        .fold(0.0f64, |m, c| m.max(c.abs()))
+        * d.abs().max(1.0);
     let num = Poly::from_vec(
-        num.coeffs().iter().map(|&x| if x.abs() <= COEFF_RTOL * scale { 0.0 } else { x }).collect(),
+        num.coeffs()
+            .iter()
+            .map(|&x| {
+                if x.abs() <= COEFF_RTOL * scale {
+                    0.0
+                } else {
+                    x
+                }
+            })
+            .collect(),
     );
     Tf::from_polys(num, den.cleaned(0.0), sys.domain())
 }
@@ -99,7 +132,9 @@ fn channel_tf(sys: &StateSpace, i: usize, j: usize, rtol: f64) -> Result<Tf> {
 /// exact zeros).
 pub fn ss2tf(sys: &StateSpace) -> Result<TfMatrix> {
     if sys.m() == 0 || sys.p() == 0 {
-        return Err(ModelError::Unsupported("the model has no inputs or no outputs".into()));
+        return Err(ModelError::Unsupported(
+            "the model has no inputs or no outputs".into(),
+        ));
     }
     let mut rows = Vec::with_capacity(sys.p());
     for i in 0..sys.p() {
@@ -130,7 +165,15 @@ pub fn tf2ss(tf: &Tf) -> Result<StateSpace> {
     let nc = tf.num().coeffs();
     num[n + 1 - nc.len()..].copy_from_slice(nc);
     let d = num[0];
-    let a = Mat::from_fn(n, n, |i, j| if i == 0 { -den[j + 1] } else if i == j + 1 { 1.0 } else { 0.0 });
+    let a = Mat::from_fn(n, n, |i, j| {
+        if i == 0 {
+            -den[j + 1]
+        } else if i == j + 1 {
+            1.0
+        } else {
+            0.0
+        }
+    });
     let b = Mat::from_fn(n, 1, |i, _| if i == 0 { 1.0 } else { 0.0 });
     let c = Mat::from_fn(1, n, |_, j| num[j + 1] - d * den[j + 1]);
     StateSpace::new(a, b, c, Mat::from_fn(1, 1, |_, _| d), tf.domain())
@@ -151,7 +194,9 @@ pub fn tfm2ss(g: &TfMatrix) -> Result<StateSpace> {
         let col: Vec<Tf> = (0..p).map(|i| g.get(i, j).normalized()).collect();
         for (i, tf) in col.iter().enumerate() {
             if !tf.is_proper() {
-                return Err(ModelError::Unsupported(format!("entry ({i}, {j}) is improper: no state-space realisation")));
+                return Err(ModelError::Unsupported(format!(
+                    "entry ({i}, {j}) is improper: no state-space realisation"
+                )));
             }
         }
         let mut distinct: Vec<Poly> = Vec::new();
@@ -160,7 +205,9 @@ pub fn tfm2ss(g: &TfMatrix) -> Result<StateSpace> {
                 distinct.push(tf.den().clone());
             }
         }
-        let common = distinct.iter().fold(Poly::constant(1.0), |acc, q| acc.mul(q));
+        let common = distinct
+            .iter()
+            .fold(Poly::constant(1.0), |acc, q| acc.mul(q));
         let nums: Vec<Poly> = col
             .iter()
             .map(|tf| {
@@ -173,7 +220,15 @@ pub fn tfm2ss(g: &TfMatrix) -> Result<StateSpace> {
             .collect();
         let n = common.degree();
         let den = common.coeffs();
-        let a = Mat::from_fn(n, n, |r, c| if r == 0 { -den[c + 1] } else if r == c + 1 { 1.0 } else { 0.0 });
+        let a = Mat::from_fn(n, n, |r, c| {
+            if r == 0 {
+                -den[c + 1]
+            } else if r == c + 1 {
+                1.0
+            } else {
+                0.0
+            }
+        });
         let b = Mat::from_fn(n, 1, |r, _| if r == 0 { 1.0 } else { 0.0 });
         let mut c = Mat::<f64>::zeros(p, n);
         let mut d = Mat::<f64>::zeros(p, 1);
@@ -205,5 +260,8 @@ pub fn tfm2ss(g: &TfMatrix) -> Result<StateSpace> {
 
 fn same_poly(a: &Poly, b: &Poly) -> bool {
     a.degree() == b.degree()
-        && a.coeffs().iter().zip(b.coeffs()).all(|(x, y)| (x - y).abs() <= 1e-12 * (1.0 + x.abs().max(y.abs())))
+        && a.coeffs()
+            .iter()
+            .zip(b.coeffs())
+            .all(|(x, y)| (x - y).abs() <= 1e-12 * (1.0 + x.abs().max(y.abs())))
 }

@@ -12,7 +12,9 @@ fn concat(a: &[String], b: &[String]) -> Vec<String> {
 
 fn dims(what: &str, got: usize, want: usize) -> Result<()> {
     if got != want {
-        return Err(ModelError::BadParameter(format!("{what}: {got} does not match {want}")));
+        return Err(ModelError::BadParameter(format!(
+            "{what}: {got} does not match {want}"
+        )));
     }
     Ok(())
 }
@@ -29,8 +31,17 @@ fn dims(what: &str, got: usize, want: usize) -> Result<()> {
 /// ```
 pub fn series(s1: &StateSpace, s2: &StateSpace) -> Result<StateSpace> {
     s1.domain().check_same(&s2.domain())?;
-    dims("series: inputs of the second model vs outputs of the first", s2.m(), s1.p())?;
-    let a = block2(s1.a(), Mat::zeros(s1.n(), s2.n()).as_ref(), (s2.b() * s1.c()).as_ref(), s2.a());
+    dims(
+        "series: inputs of the second model vs outputs of the first",
+        s2.m(),
+        s1.p(),
+    )?;
+    let a = block2(
+        s1.a(),
+        Mat::zeros(s1.n(), s2.n()).as_ref(),
+        (s2.b() * s1.c()).as_ref(),
+        s2.a(),
+    );
     let b = vcat(s1.b(), (s2.b() * s1.d()).as_ref());
     let c = hcat((s2.d() * s1.c()).as_ref(), s2.c());
     let d = s2.d() * s1.d();
@@ -83,8 +94,16 @@ pub enum FeedbackSign {
 /// ```
 pub fn feedback(s1: &StateSpace, s2: &StateSpace, sign: FeedbackSign) -> Result<StateSpace> {
     s1.domain().check_same(&s2.domain())?;
-    dims("feedback: inputs of the feedback path vs outputs of the forward path", s2.m(), s1.p())?;
-    dims("feedback: outputs of the feedback path vs inputs of the forward path", s2.p(), s1.m())?;
+    dims(
+        "feedback: inputs of the feedback path vs outputs of the forward path",
+        s2.m(),
+        s1.p(),
+    )?;
+    dims(
+        "feedback: outputs of the feedback path vs inputs of the forward path",
+        s2.p(),
+        s1.m(),
+    )?;
     let sg = match sign {
         FeedbackSign::Negative => -1.0,
         FeedbackSign::Positive => 1.0,
@@ -92,7 +111,10 @@ pub fn feedback(s1: &StateSpace, s2: &StateSpace, sign: FeedbackSign) -> Result<
     let (p1, m1) = (s1.p(), s1.m());
     // y1 = F (C1 x1 + σ D1 C2 x2 + D1 r), F = (I − σ D1 D2)⁻¹.
     let e = Mat::<f64>::identity(p1, p1) - linalg::scale(sg, (s1.d() * s2.d()).as_ref());
-    let f = linalg::inv(e.as_ref(), "the algebraic loop I - sign*D1*D2 of the feedback")?;
+    let f = linalg::inv(
+        e.as_ref(),
+        "the algebraic loop I - sign*D1*D2 of the feedback",
+    )?;
     let fc1 = &f * s1.c();
     let fd1 = &f * s1.d();
     let fd1c2 = &fd1 * s2.c();

@@ -129,6 +129,10 @@ pub fn damp(pole: crate::c64, domain: Domain) -> (f64, f64) {
         Domain::Discrete(ts) => pole.ln() / ts,
     };
     let wn = s.norm();
-    let zeta = if wn == 0.0 { -1.0f64.copysign(s.re) } else { -s.re / wn };
+    let zeta = if wn == 0.0 {
+        -1.0f64.copysign(s.re)
+    } else {
+        -s.re / wn
+    };
     (wn, zeta)
 }

@@ -13,13 +13,21 @@ impl Poly {
     /// A polynomial from descending coefficients; errors on NaN/Inf.
     pub fn new(coeffs: &[f64]) -> Result<Self> {
         if let Some((i, v)) = coeffs.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-            return Err(ModelError::NotFinite { name: "polynomial", row: 0, col: i, value: *v });
+            return Err(ModelError::NotFinite {
+                name: "polynomial",
+                row: 0,
+                col: i,
+                value: *v,
+            });
         }
         Ok(Self::from_vec(coeffs.to_vec()))
     }
 
     pub(crate) fn from_vec(mut c: Vec<f64>) -> Self {
-        let first = c.iter().position(|&x| x != 0.0).unwrap_or(c.len().saturating_sub(1));
+        let first = c
+            .iter()
+            .position(|&x| x != 0.0)
+            .unwrap_or(c.len().saturating_sub(1));
         c.drain(..first);
         if c.is_empty() {
             c.push(0.0);
@@ -49,7 +57,9 @@ impl Poly {
 
     /// Value at a complex point (Horner).
     pub fn eval(&self, x: c64) -> c64 {
-        self.0.iter().fold(c64::new(0.0, 0.0), |acc, &c| acc * x + c)
+        self.0
+            .iter()
+            .fold(c64::new(0.0, 0.0), |acc, &c| acc * x + c)
     }
 
     /// Product.
@@ -90,7 +100,12 @@ impl Poly {
     /// results of floating-point computation whose exact value is zero.
     pub fn cleaned(&self, rtol: f64) -> Poly {
         let m = self.0.iter().fold(0.0f64, |a, c| a.max(c.abs()));
-        Poly::from_vec(self.0.iter().map(|&c| if c.abs() <= rtol * m { 0.0 } else { c }).collect())
+        Poly::from_vec(
+            self.0
+                .iter()
+                .map(|&c| if c.abs() <= rtol * m { 0.0 } else { c })
+                .collect(),
+        )
     }
 
     /// The monic polynomial with the given roots; complex roots must come in conjugate
@@ -112,7 +127,12 @@ impl Poly {
     pub fn roots(&self) -> Result<Vec<c64>> {
         let c = &self.0;
         // Zero trailing coefficients are roots at the origin, taken out exactly.
-        let nz = c.iter().rev().take_while(|&&x| x == 0.0).count().min(self.degree());
+        let nz = c
+            .iter()
+            .rev()
+            .take_while(|&&x| x == 0.0)
+            .count()
+            .min(self.degree());
         let core = &c[..c.len() - nz];
         let n = core.len() - 1;
         let mut roots = vec![c64::new(0.0, 0.0); nz];

@@ -41,14 +41,25 @@ fn check_finite(name: &'static str, m: MatRef<f64>) -> Result<()> {
         for i in 0..m.nrows() {
             let v = m[(i, j)];
             if !v.is_finite() {
-                return Err(ModelError::NotFinite { name, row: i, col: j, value: v });
+                return Err(ModelError::NotFinite {
+                    name,
+                    row: i,
+                    col: j,
+                    value: v,
+                });
             }
         }
     }
     Ok(())
 }
 
-fn check_shape(name: &'static str, m: MatRef<f64>, rows: usize, cols: usize, what: &str) -> Result<()> {
+fn check_shape(
+    name: &'static str,
+    m: MatRef<f64>,
+    rows: usize,
+    cols: usize,
+    what: &str,
+) -> Result<()> {
     if m.nrows() != rows || m.ncols() != cols {
         return Err(ModelError::Shape {
             name,
@@ -94,7 +105,13 @@ impl StateSpace {
     /// A static gain y = D u (no states).
     pub fn gain(d: Mat<f64>, domain: Domain) -> Result<Self> {
         let (p, m) = (d.nrows(), d.ncols());
-        Self::new(Mat::zeros(0, 0), Mat::zeros(0, m), Mat::zeros(p, 0), d, domain)
+        Self::new(
+            Mat::zeros(0, 0),
+            Mat::zeros(0, m),
+            Mat::zeros(p, 0),
+            d,
+            domain,
+        )
     }
 
     /// The same model with the given names; each list must match its dimension.
@@ -112,7 +129,11 @@ impl StateSpace {
         ] {
             if let Some(names) = names {
                 if names.len() != k {
-                    return Err(ModelError::Names { what, got: names.len(), expected: k });
+                    return Err(ModelError::Names {
+                        what,
+                        got: names.len(),
+                        expected: k,
+                    });
                 }
                 *slot = names;
             }
@@ -120,8 +141,15 @@ impl StateSpace {
         Ok(self)
     }
 
-    pub(crate) fn set_names_unchecked(&mut self, states: Vec<String>, inputs: Vec<String>, outputs: Vec<String>) {
-        debug_assert!(states.len() == self.n() && inputs.len() == self.m() && outputs.len() == self.p());
+    pub(crate) fn set_names_unchecked(
+        &mut self,
+        states: Vec<String>,
+        inputs: Vec<String>,
+        outputs: Vec<String>,
+    ) {
+        debug_assert!(
+            states.len() == self.n() && inputs.len() == self.m() && outputs.len() == self.p()
+        );
         self.state_names = states;
         self.input_names = inputs;
         self.output_names = outputs;
@@ -177,7 +205,14 @@ impl StateSpace {
     }
 
     /// The same dynamics in another domain (used by discretisation), names kept.
-    pub(crate) fn rebuild(&self, a: Mat<f64>, b: Mat<f64>, c: Mat<f64>, d: Mat<f64>, domain: Domain) -> Result<Self> {
+    pub(crate) fn rebuild(
+        &self,
+        a: Mat<f64>,
+        b: Mat<f64>,
+        c: Mat<f64>,
+        d: Mat<f64>,
+        domain: Domain,
+    ) -> Result<Self> {
         let mut s = StateSpace::new(a, b, c, d, domain)?;
         if s.n() == self.n() {
             s.state_names = self.state_names.clone();
@@ -214,11 +249,16 @@ impl StateSpace {
         }
         let lu = xa.partial_piv_lu();
         let sol = lu.solve(linalg::to_complex(self.b.as_ref()));
-        let ok = (0..sol.ncols()).all(|j| (0..n).all(|i| sol[(i, j)].re.is_finite() && sol[(i, j)].im.is_finite()));
+        let ok = (0..sol.ncols())
+            .all(|j| (0..n).all(|i| sol[(i, j)].re.is_finite() && sol[(i, j)].im.is_finite()));
         // A pole at x makes xI − A singular; check the conditioning, not just finiteness.
         let rc = {
             let inv = lu.solve(Mat::<c64>::identity(n, n));
-            let n1 = |m: &Mat<c64>| (0..m.ncols()).map(|j| (0..m.nrows()).map(|i| m[(i, j)].norm()).sum::<f64>()).fold(0.0, f64::max);
+            let n1 = |m: &Mat<c64>| {
+                (0..m.ncols())
+                    .map(|j| (0..m.nrows()).map(|i| m[(i, j)].norm()).sum::<f64>())
+                    .fold(0.0, f64::max)
+            };
             1.0 / (n1(&xa) * n1(&inv))
         };
         if !ok || !rc.is_finite() || rc < 1e3 * f64::EPSILON {
@@ -265,9 +305,9 @@ impl StateSpace {
         let bot = linalg::hcat(sys.c(), sys.d());
         let pa = linalg::vcat(top.as_ref(), bot.as_ref());
         let pb = Mat::<f64>::from_fn(n + m, n + m, |i, j| if i == j && i < n { 1.0 } else { 0.0 });
-        let ge = pa
-            .generalized_eigen(&pb)
-            .map_err(|e| ModelError::Numerical(format!("QZ on the Rosenbrock pencil failed: {e:?}")))?;
+        let ge = pa.generalized_eigen(&pb).map_err(|e| {
+            ModelError::Numerical(format!("QZ on the Rosenbrock pencil failed: {e:?}"))
+        })?;
         let (sa, sb) = (ge.S_a().column_vector(), ge.S_b().column_vector());
         let scale = linalg::norm1(pa.as_ref()).max(1.0);
         let mut z = Vec::new();

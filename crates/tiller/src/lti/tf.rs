@@ -25,7 +25,9 @@ impl Tf {
     pub fn new(num: &[f64], den: &[f64], domain: Domain) -> Result<Self> {
         domain.validate()?;
         if den.is_empty() || num.is_empty() {
-            return Err(ModelError::BadPolynomial("numerator and denominator must have at least one coefficient".into()));
+            return Err(ModelError::BadPolynomial(
+                "numerator and denominator must have at least one coefficient".into(),
+            ));
         }
         if den[0] == 0.0 {
             return Err(ModelError::BadPolynomial(
@@ -66,7 +68,8 @@ impl Tf {
         let n = self.num.eval(x);
         // Scale of the terms Horner adds, so that "zero" means "zero to roundoff".
         let xn = x.norm().max(1.0);
-        let scale: f64 = self.den.coeffs().iter().map(|c| c.abs()).sum::<f64>() * xn.powi(self.den.degree() as i32);
+        let scale: f64 = self.den.coeffs().iter().map(|c| c.abs()).sum::<f64>()
+            * xn.powi(self.den.degree() as i32);
         if d.norm() <= 1e-14 * scale {
             return Err(ModelError::Singular(format!(
                 "{} = {} is a pole of the transfer function",
@@ -78,13 +81,15 @@ impl Tf {
     }
     /// DC gain (x = 0 or x = 1).
     pub fn dcgain(&self) -> Result<f64> {
-        self.eval(self.domain.dc_point()).map(|g| g.re).map_err(|_| {
-            ModelError::Singular(format!(
-                "the DC gain is infinite: a pole at {} = {}",
-                self.domain.var(),
-                self.domain.dc_point().re
-            ))
-        })
+        self.eval(self.domain.dc_point())
+            .map(|g| g.re)
+            .map_err(|_| {
+                ModelError::Singular(format!(
+                    "the DC gain is infinite: a pole at {} = {}",
+                    self.domain.var(),
+                    self.domain.dc_point().re
+                ))
+            })
     }
     /// Poles (roots of the denominator).
     pub fn poles(&self) -> Result<Vec<c64>> {
@@ -100,7 +105,11 @@ impl Tf {
     /// Series connection `self * other`.
     pub fn series(&self, other: &Tf) -> Result<Tf> {
         self.domain.check_same(&other.domain)?;
-        Tf::from_polys(self.num.mul(&other.num), self.den.mul(&other.den), self.domain)
+        Tf::from_polys(
+            self.num.mul(&other.num),
+            self.den.mul(&other.den),
+            self.domain,
+        )
     }
     /// Parallel connection `self + other`.
     pub fn parallel(&self, other: &Tf) -> Result<Tf> {
@@ -115,14 +124,20 @@ impl Tf {
         let num = self.num.mul(&other.den);
         let den = self.den.mul(&other.den).add(&self.num.mul(&other.num));
         if den.is_zero() {
-            return Err(ModelError::Singular("the closed loop 1 + G H is identically zero".into()));
+            return Err(ModelError::Singular(
+                "the closed loop 1 + G H is identically zero".into(),
+            ));
         }
         Tf::from_polys(num, den, self.domain)
     }
     /// Normalises the denominator to be monic.
     pub fn normalized(&self) -> Tf {
         let k = self.den.coeffs()[0];
-        Tf { num: self.num.scale(1.0 / k), den: self.den.scale(1.0 / k), domain: self.domain }
+        Tf {
+            num: self.num.scale(1.0 / k),
+            den: self.den.scale(1.0 / k),
+            domain: self.domain,
+        }
     }
 }
 
@@ -140,7 +155,9 @@ impl TfMatrix {
         let p = entries.len();
         let m = entries.first().map_or(0, Vec::len);
         if p == 0 || m == 0 {
-            return Err(ModelError::BadPolynomial("a transfer matrix needs at least one entry".into()));
+            return Err(ModelError::BadPolynomial(
+                "a transfer matrix needs at least one entry".into(),
+            ));
         }
         let domain = entries[0][0].domain;
         for (i, row) in entries.iter().enumerate() {
@@ -162,7 +179,10 @@ impl TfMatrix {
     /// A 1×1 matrix.
     pub fn siso(tf: Tf) -> Self {
         let domain = tf.domain;
-        TfMatrix { entries: vec![vec![tf]], domain }
+        TfMatrix {
+            entries: vec![vec![tf]],
+            domain,
+        }
     }
 
     /// Entry (output i, input j).
@@ -207,10 +227,16 @@ impl TfMatrix {
     }
     /// Numerators as outputs × inputs × coefficients.
     pub fn nums(&self) -> Vec<Vec<Vec<f64>>> {
-        self.entries.iter().map(|r| r.iter().map(|t| t.num.coeffs().to_vec()).collect()).collect()
+        self.entries
+            .iter()
+            .map(|r| r.iter().map(|t| t.num.coeffs().to_vec()).collect())
+            .collect()
     }
     /// Denominators as outputs × inputs × coefficients.
     pub fn dens(&self) -> Vec<Vec<Vec<f64>>> {
-        self.entries.iter().map(|r| r.iter().map(|t| t.den.coeffs().to_vec()).collect()).collect()
+        self.entries
+            .iter()
+            .map(|r| r.iter().map(|t| t.den.coeffs().to_vec()).collect())
+            .collect()
     }
 }

@@ -79,17 +79,27 @@ impl Fossen3Dof {
         ];
         for (k, v) in fields {
             if !v.is_finite() {
-                return Err(ModelError::BadParameter(format!("fossen3dof parameter {k} is not finite ({v})")));
+                return Err(ModelError::BadParameter(format!(
+                    "fossen3dof parameter {k} is not finite ({v})"
+                )));
             }
         }
         if self.m <= 0.0 {
-            return Err(ModelError::BadParameter(format!("fossen3dof parameter m (mass) must be positive, got {}", self.m)));
+            return Err(ModelError::BadParameter(format!(
+                "fossen3dof parameter m (mass) must be positive, got {}",
+                self.m
+            )));
         }
         if self.iz <= 0.0 {
-            return Err(ModelError::BadParameter(format!("fossen3dof parameter iz (inertia) must be positive, got {}", self.iz)));
+            return Err(ModelError::BadParameter(format!(
+                "fossen3dof parameter iz (inertia) must be positive, got {}",
+                self.iz
+            )));
         }
         let mm = self.mass_matrix();
-        let ev = mm.self_adjoint_eigenvalues(faer::Side::Lower).map_err(|e| ModelError::Numerical(format!("{e:?}")))?;
+        let ev = mm
+            .self_adjoint_eigenvalues(faer::Side::Lower)
+            .map_err(|e| ModelError::Numerical(format!("{e:?}")))?;
         let sym = (mm[(1, 2)] - mm[(2, 1)]).abs() <= 1e-12 * (1.0 + mm[(1, 2)].abs());
         if !sym || ev.iter().any(|&x| x <= 0.0) {
             return Err(ModelError::BadParameter(
@@ -127,7 +137,14 @@ impl Fossen3Dof {
         let minv = linalg::inv(self.mass_matrix().as_ref(), "the mass matrix M")?;
         let a = -(&minv * self.damping_matrix());
         let names = |v: [&str; 3]| Some(v.iter().map(|s| s.to_string()).collect());
-        StateSpace::new(a, minv, Mat::identity(3, 3), Mat::zeros(3, 3), Domain::Continuous)?.with_names(
+        StateSpace::new(
+            a,
+            minv,
+            Mat::identity(3, 3),
+            Mat::zeros(3, 3),
+            Domain::Continuous,
+        )?
+        .with_names(
             names(["u", "v", "r"]),
             names(["tau_u", "tau_v", "tau_r"]),
             names(["u", "v", "r"]),

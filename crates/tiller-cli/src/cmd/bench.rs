@@ -1,0 +1,59 @@
+//! `tiller bench`: tiller's standard workloads, in-process.
+
+use super::Output;
+use crate::error::CliError;
+use crate::output as out;
+use serde_json::{json, Map, Value};
+use std::fmt::Write;
+
+/// Workload names, in run order.
+pub const WORKLOADS: &[&str] = &["c2d"];
+
+/// Runs every workload, or only `only`.
+pub fn run(only: Option<&str>, budget: f64) -> Result<Output, CliError> {
+    if !(budget.is_finite() && budget >= 0.0) {
+        return Err(CliError::usage(format!(
+            "--budget: must be a number of seconds >= 0, got {budget}"
+        )));
+    }
+    if let Some(o) = only {
+        if !WORKLOADS.contains(&o) {
+            return Err(CliError::usage(format!(
+                "--only: unknown workload \"{o}\" (known: {})",
+                WORKLOADS.join(", ")
+            )));
+        }
+    }
+    let mut json = Map::new();
+    let mut t = String::new();
+    if only.is_none_or(|o| o == "c2d") {
+        let rows = tiller::bench::bench_c2d(budget);
+        let _ = writeln!(
+            t,
+            "c2d (ZOH, Ts = 0.1, A = randn/sqrt(n), B = randn(n, n/4), seed 1)"
+        );
+        let _ = writeln!(
+            t,
+            "{:>6} {:>4} {:>14} {:>14} {:>7}",
+            "n", "m", "median (ms)", "min (ms)", "reps"
+        );
+        let mut arr = Vec::new();
+        for r in rows {
+            let _ = writeln!(
+                t,
+                "{:>6} {:>4} {:>14.4} {:>14.4} {:>7}",
+                r.n,
+                r.m,
+                r.timing.median_s * 1e3,
+                r.timing.min_s * 1e3,
+                r.timing.reps
+            );
+            arr.push(json!({"n": r.n, "m": r.m, "median_s": out::num(r.timing.median_s), "min_s": out::num(r.timing.min_s), "reps": r.timing.reps}));
+        }
+        json.insert("c2d".into(), Value::Array(arr));
+    }
+    Ok(Output {
+        json: Value::Object(json),
+        text: t,
+    })
+}

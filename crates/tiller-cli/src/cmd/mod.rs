@@ -1,0 +1,16 @@
+//! One module per subcommand. Each returns an [`Output`]: the JSON object and the text
+//! table, so that `main` only chooses which to print.
+
+pub mod analyze;
+pub mod bench;
+pub mod convert;
+
+use serde_json::Value;
+
+/// What a command produces.
+pub struct Output {
+    /// The JSON object printed with `--json`.
+    pub json: Value,
+    /// The readable text printed otherwise.
+    pub text: String,
+}

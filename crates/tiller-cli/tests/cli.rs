@@ -1,0 +1,470 @@
+//! End-to-end tests of the `tiller` binary: golden JSON for every command on the case
+//! files, and one test per kind of bad input (exit status 2, one line naming file, key and
+//! index). Regenerate the golden files with `UPDATE_GOLDEN=1 cargo test -p tiller-cli`
+//! after checking the new values by hand.
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+struct Run {
+    code: i32,
+    stdout: String,
+    stderr: String,
+}
+
+fn tiller(args: &[&str]) -> Run {
+    let out = Command::new(env!("CARGO_BIN_EXE_tiller"))
+        .args(args)
+        .current_dir(root())
+        .output()
+        .expect("the binary runs");
+    Run {
+        code: out.status.code().unwrap_or(-1),
+        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
+        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
+    }
+}
+
+/// Structural equality with numbers compared to 1e-9 relative (last-digit differences
+/// between platforms are not regressions).
+fn same(a: &Value, b: &Value, path: &str) -> Result<(), String> {
+    match (a, b) {
+        (Value::Number(x), Value::Number(y)) => {
+            let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
+            if (x - y).abs() <= 1e-9 * x.abs().max(y.abs()) + 1e-12 {
+                Ok(())
+            } else {
+                Err(format!("{path}: {x} != {y}"))
+            }
+        }
+        (Value::Array(x), Value::Array(y)) => {
+            if x.len() != y.len() {
+                return Err(format!("{path}: length {} != {}", x.len(), y.len()));
+            }
+            x.iter()
+                .zip(y)
+                .enumerate()
+                .try_for_each(|(i, (p, q))| same(p, q, &format!("{path}[{i}]")))
+        }
+        (Value::Object(x), Value::Object(y)) => {
+            let kx: Vec<_> = x.keys().collect();
+            let ky: Vec<_> = y.keys().collect();
+            if kx != ky {
+                return Err(format!("{path}: keys {kx:?} != {ky:?}"));
+            }
+            x.iter()
+                .try_for_each(|(k, v)| same(v, &y[k], &format!("{path}.{k}")))
+        }
+        _ if a == b => Ok(()),
+        _ => Err(format!("{path}: {a} != {b}")),
+    }
+}
+
+fn golden(name: &str, args: &[&str]) {
+    let r = tiller(args);
+    assert_eq!(r.code, 0, "{args:?}: {}", r.stderr);
+    assert_eq!(
+        r.stdout.lines().count(),
+        1,
+        "--json prints exactly one line"
+    );
+    let got: Value = serde_json::from_str(&r.stdout).expect("stdout is JSON");
+    let file = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/golden")
+        .join(format!("{name}.json"));
+    if std::env::var_os("UPDATE_GOLDEN").is_some() {
+        std::fs::write(&file, serde_json::to_string_pretty(&got).unwrap() + "\n").unwrap();
+    }
+    let want: Value = serde_json::from_str(
+        &std::fs::read_to_string(&file).unwrap_or_else(|_| panic!("missing {}", file.display())),
+    )
+    .unwrap();
+    if let Err(e) = same(&got, &want, name) {
+        panic!("{name} differs from its golden file: {e}");
+    }
+}
+
+#[test]
+fn golden_analyze() {
+    golden(
+        "analyze_helicopter",
+        &["analyze", "examples/helicopter_lqg.toml", "--json"],
+    );
+    golden(
+        "analyze_usv_full",
+        &["analyze", "examples/usv_full_dlqr.toml", "--json"],
+    );
+    golden(
+        "analyze_bench",
+        &["analyze", "examples/bench_pid.toml", "--json"],
+    );
+}
+
+#[test]
+fn golden_conversions() {
+    golden(
+        "tf_usv_full",
+        &[
+            "tf",
+            "crates/tiller-cli/tests/data/usv_full_continuous.toml",
+            "--json",
+        ],
+    );
+    golden(
+        "c2d_usv_xg0",
+        &["c2d", "examples/usv_xg0_dlqr.toml", "--ts", "0.1", "--json"],
+    );
+    golden(
+        "c2d_bench_tustin",
+        &[
+            "--json",
+            "c2d",
+            "crates/tiller-cli/tests/data/bench_continuous.toml",
+            "--ts",
+            "0.01",
+            "--method",
+            "tustin",
+        ],
+    );
+    golden("d2c_bench", &["d2c", "examples/bench_pid.toml", "--json"]);
+}
+
+#[test]
+fn analyze_reproduces_case_values() {
+    let r = tiller(&["analyze", "examples/helicopter_lqg.toml", "--json"]);
+    let v: Value = serde_json::from_str(&r.stdout).unwrap();
+    // Ks of eq. (13), printed to 4 decimals.
+    let ks = [[4.4654, -2.2757], [0.0324, 1.3932]];
+    for i in 0..2 {
+        for j in 0..2 {
+            let g = v["dcgain"][i][j].as_f64().unwrap();
+            assert!((g - ks[i][j]).abs() < 5e-4, "Ks[{i}][{j}] = {g}");
+        }
+    }
+    assert_eq!(v["ctrb_rank"], 4);
+    assert_eq!(v["obsv_rank"], 4);
+    assert_eq!(v["stable"], true);
+    assert_eq!(v["domain"], "discrete");
+    // The USV file discretises its continuous plant: Ad[2][2] = 0.9504 (eq. 4.21).
+    let u: Value =
+        serde_json::from_str(&tiller(&["analyze", "examples/usv_full_dlqr.toml", "--json"]).stdout)
+            .unwrap();
+    assert_eq!(u["ts"], 0.1);
+    let p = u["poles"].as_array().unwrap();
+    assert!(p
+        .iter()
+        .any(|z| (z[0].as_f64().unwrap() - 0.950231).abs() < 1e-6));
+}
+
+#[test]
+fn tables_by_default() {
+    let r = tiller(&["analyze", "examples/usv_xg0_dlqr.toml"]);
+    assert_eq!(r.code, 0);
+    assert!(
+        r.stdout
+            .contains("discrete (Ts = 0.1) model, n = 3, m = 3, p = 3"),
+        "{}",
+        r.stdout
+    );
+    assert!(r.stdout.contains("DC gain ="));
+    let t = tiller(&[
+        "tf",
+        "crates/tiller-cli/tests/data/usv_full_continuous.toml",
+    ]);
+    assert!(t.stdout.contains("(2, 2): (0.0286"), "{}", t.stdout);
+}
+
+fn bad(name: &str, text: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("tiller-cli-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// Runs `analyze` on `text` and checks exit 2 and a one-line message containing `want`.
+fn rejects(name: &str, text: &str, want: &str) {
+    let p = bad(name, text);
+    let ps = p.to_str().unwrap();
+    let r = tiller(&["analyze", ps]);
+    assert_eq!(r.code, 2, "{name}: exit {} ({})", r.code, r.stderr);
+    assert_eq!(
+        r.stderr.lines().count(),
+        1,
+        "{name}: one line, got {:?}",
+        r.stderr
+    );
+    assert!(
+        r.stderr.contains(ps),
+        "{name}: names the file: {}",
+        r.stderr
+    );
+    assert!(
+        r.stderr.contains(want),
+        "{name}: expected {want:?} in {:?}",
+        r.stderr
+    );
+    assert!(r.stdout.is_empty());
+    // With --json, stdout holds only {"error": ...}.
+    let j = tiller(&["analyze", ps, "--json"]);
+    assert_eq!(j.code, 2);
+    let v: Value = serde_json::from_str(&j.stdout).unwrap();
+    assert!(v["error"].as_str().unwrap().contains(want));
+}
+
+const SS_HEAD: &str = "[model]\ndomain = \"discrete\"\nts = 0.1\n";
+
+#[test]
+fn bad_input_state_space() {
+    rejects(
+        "nonsquare.toml",
+        &format!("{SS_HEAD}a = [[1, 2]]\nb = [[1]]\n"),
+        "model.a: must be square, is 1x2",
+    );
+    rejects(
+        "ragged.toml",
+        &format!("{SS_HEAD}a = [[1, 2], [3]]\nb = [[1], [1]]\n"),
+        "model.a[1]: ragged rows: this row has 1 entries, row 0 has 2",
+    );
+    rejects(
+        "b_rows.toml",
+        &format!("{SS_HEAD}a = [[1, 0], [0, 1]]\nb = [[1]]\n"),
+        "model.b: has 1 rows, must have n = 2",
+    );
+    rejects(
+        "c_cols.toml",
+        &format!("{SS_HEAD}a = [[0.5]]\nb = [[1]]\nc = [[1, 2]]\n"),
+        "model.c: has 2 columns, must have n = 1",
+    );
+    rejects(
+        "d_shape.toml",
+        &format!("{SS_HEAD}a = [[0.5]]\nb = [[1]]\nd = [[1, 2]]\n"),
+        "model.d: is 1x2, must be 1x1",
+    );
+    rejects(
+        "nan.toml",
+        &format!("{SS_HEAD}a = [[0.5, 0], [0, nan]]\nb = [[1], [1]]\n"),
+        "model.a[1][1]: not a finite number (NaN)",
+    );
+    rejects(
+        "inf.toml",
+        &format!("{SS_HEAD}a = [[0.5]]\nb = [[inf]]\n"),
+        "model.b[0][0]: not a finite number (inf)",
+    );
+    rejects(
+        "no_ts.toml",
+        "[model]\ndomain = \"discrete\"\na = [[0.5]]\nb = [[1]]\n",
+        "model.ts: missing: a discrete model needs its sample time",
+    );
+    rejects(
+        "neg_ts.toml",
+        "[model]\ndomain = \"discrete\"\nts = -0.1\na = [[0.5]]\nb = [[1]]\n",
+        "model.ts: must be positive, got -0.1",
+    );
+    rejects(
+        "zero_ts.toml",
+        "[model]\nts = 0\na = [[0.5]]\nb = [[1]]\n",
+        "model.ts: must be positive, got 0",
+    );
+    rejects(
+        "ts_cont.toml",
+        "[model]\ndomain = \"continuous\"\nts = 0.1\na = [[-1]]\nb = [[1]]\n",
+        "model.ts: given for a continuous model",
+    );
+    rejects(
+        "domain.toml",
+        "[model]\ndomain = \"hybrid\"\na = [[-1]]\nb = [[1]]\n",
+        "model.domain: must be \"continuous\" or \"discrete\"",
+    );
+    rejects(
+        "flat.toml",
+        "[model]\na = [1, 2]\nb = [[1]]\n",
+        "model.a: must be an array of rows",
+    );
+    rejects(
+        "typo.toml",
+        "[model]\na = [[-1]]\nb = [[1]]\ntss = 3\n",
+        "model.tss: unknown key",
+    );
+    rejects(
+        "names.toml",
+        "[model]\na = [[-1]]\nb = [[1]]\nstate_names = [\"x\", \"y\"]\n",
+        "model.state_names: has 2 names, the model has 1",
+    );
+    rejects(
+        "string.toml",
+        "[model]\na = [[-1, \"x\"]]\nb = [[1]]\n",
+        "model.a[0][1]: must be a number, not a string",
+    );
+    rejects(
+        "nomodel.toml",
+        "[design]\nkind = \"lqr\"\n",
+        "model: missing",
+    );
+    rejects("syntax.toml", "[model\na = 1\n", "invalid TOML");
+    rejects(
+        "g_rows.toml",
+        &format!("{SS_HEAD}a = [[0.5]]\nb = [[1]]\ng = [[1], [2]]\n"),
+        "model.g: has 2 rows, must have n = 1",
+    );
+    rejects(
+        "noise.toml",
+        &format!("{SS_HEAD}a = [[0.5]]\nb = [[1]]\n[model.noise]\nw_var = [1, 2]\n"),
+        "model.noise.w_var: has 2 entries, must have 1",
+    );
+    rejects(
+        "noise_neg.toml",
+        &format!("{SS_HEAD}a = [[0.5]]\nb = [[1]]\n[model.noise]\nv_var = [-1]\n"),
+        "model.noise.v_var[0]: a variance must be >= 0",
+    );
+}
+
+#[test]
+fn bad_input_transfer_functions_and_plants() {
+    rejects(
+        "lead0.toml",
+        "[model]\nnum = [1]\nden = [0, 1, 2]\n",
+        "model.den[0]: the leading denominator coefficient is zero",
+    );
+    rejects(
+        "mimo_lead0.toml",
+        "[model]\nnum = [[[1], [1]]]\nden = [[[1, 1], [0, 1]]]\n",
+        "model.den[0][1][0]: the leading denominator coefficient is zero",
+    );
+    rejects(
+        "mimo_ragged.toml",
+        "[model]\nnum = [[[1], [1]], [[1]]]\nden = [[[1, 1], [1, 2]], [[1, 1]]]\n",
+        "model.num[1]: ragged",
+    );
+    rejects(
+        "tf_nan.toml",
+        "[model]\nnum = [1, nan]\nden = [1, 2]\n",
+        "model.num[1]: not a finite number",
+    );
+    rejects(
+        "plant.toml",
+        "[model]\nplant = \"blimp\"\n",
+        "model.plant: unknown plant \"blimp\" (known: fossen3dof)",
+    );
+    let usv = std::fs::read_to_string(root().join("examples/usv_xg0_dlqr.toml")).unwrap();
+    rejects(
+        "neg_mass.toml",
+        &usv.replace("m = 17.6", "m = -17.6"),
+        "model.params.m: the mass must be positive, got -17.6",
+    );
+    rejects("method.toml", &usv.replace("method = \"zoh\"", "method = \"magic\""), "model.discretize.method: unknown method \"magic\" (expected one of: zoh, foh, tustin, euler, backward, matched)");
+    rejects(
+        "param_typo.toml",
+        &usv.replace("x_u = ", "x_uu = "),
+        "model.params.x_uu: unknown key",
+    );
+    rejects(
+        "missing_param.toml",
+        &usv.replace("iz = 1.80", ""),
+        "model.params.iz: missing",
+    );
+}
+
+#[test]
+fn bad_options_and_numerical_failures() {
+    // Unknown --method: exit 2.
+    let r = tiller(&[
+        "c2d",
+        "crates/tiller-cli/tests/data/bench_continuous.toml",
+        "--ts",
+        "0.1",
+        "--method",
+        "magic",
+    ]);
+    assert_eq!(r.code, 2);
+    assert!(
+        r.stderr.contains("--method: unknown method \"magic\""),
+        "{}",
+        r.stderr
+    );
+    let r = tiller(&[
+        "c2d",
+        "crates/tiller-cli/tests/data/bench_continuous.toml",
+        "--ts",
+        "-1",
+    ]);
+    assert_eq!(r.code, 2);
+    // c2d of a discrete model / d2c of a continuous one: exit 2 naming the file.
+    let r = tiller(&["c2d", "examples/helicopter_lqg.toml", "--ts", "0.1"]);
+    assert_eq!(r.code, 2);
+    assert!(
+        r.stderr
+            .contains("examples/helicopter_lqg.toml: model: c2d needs a continuous model"),
+        "{}",
+        r.stderr
+    );
+    let r = tiller(&["d2c", "crates/tiller-cli/tests/data/bench_continuous.toml"]);
+    assert_eq!(r.code, 2);
+    // d2c (zoh) of a model with a negative real pole: numerical, exit 1.
+    let p = bad(
+        "negpole.toml",
+        "[model]\nts = 0.1\nnum = [1]\nden = [1, 0.5]\n",
+    );
+    let r = tiller(&["d2c", p.to_str().unwrap(), "--json"]);
+    assert_eq!(r.code, 1, "{}", r.stderr);
+    assert!(r.stderr.contains("real pole z = -5.0"), "{}", r.stderr);
+    let v: Value = serde_json::from_str(&r.stdout).unwrap();
+    assert!(v["error"].is_string());
+    // A missing file: exit 2.
+    let r = tiller(&["analyze", "no/such/file.toml"]);
+    assert_eq!(r.code, 2);
+    assert!(r.stderr.contains("no/such/file.toml: cannot read"));
+    // An integrator: analyze still succeeds with a null DC gain.
+    let p = bad("integrator.toml", "[model]\nnum = [1]\nden = [1, 0]\n");
+    let r = tiller(&["analyze", p.to_str().unwrap(), "--json"]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let v: Value = serde_json::from_str(&r.stdout).unwrap();
+    assert!(v["dcgain"].is_null());
+    assert_eq!(v["stable"], false);
+}
+
+#[test]
+fn json_files_use_the_same_keys() {
+    let p = bad(
+        "model.json",
+        r#"{"model": {"domain": "discrete", "ts": 0.05, "a": [[0.9, 0.1], [0, 0.8]], "b": [[0], [1]], "c": [[1, 0]]}, "expected": {"ignored": true}}"#,
+    );
+    let r = tiller(&["analyze", p.to_str().unwrap(), "--json"]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let v: Value = serde_json::from_str(&r.stdout).unwrap();
+    assert_eq!(v["n"], 2);
+    assert!((v["dcgain"][0][0].as_f64().unwrap() - 0.1 / (0.1 * 0.2)).abs() < 1e-12);
+    let bad_json = bad(
+        "bad.json",
+        r#"{"model": {"a": [[1, 2], [3]], "b": [[1], [1]]}}"#,
+    );
+    let r = tiller(&["analyze", bad_json.to_str().unwrap()]);
+    assert_eq!(r.code, 2);
+    assert!(r.stderr.contains("model.a[1]: ragged rows"));
+}
+
+#[test]
+fn bench_json_shape() {
+    // Only the shape is tested here: timings are a benchmark's business, not a test's.
+    let r = tiller(&["bench", "--only", "c2d", "--budget", "0", "--json"]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let v: Value = serde_json::from_str(&r.stdout).unwrap();
+    let rows = v["c2d"].as_array().unwrap();
+    assert_eq!(
+        rows.iter()
+            .map(|r| r["n"].as_u64().unwrap())
+            .collect::<Vec<_>>(),
+        vec![4, 64, 256]
+    );
+    for r in rows {
+        for k in ["m", "median_s", "min_s", "reps"] {
+            assert!(r[k].is_number(), "{k}");
+        }
+    }
+    assert_eq!(tiller(&["bench", "--only", "nope"]).code, 2);
+}

@@ -1,0 +1,17 @@
+//! `cargo bench -p tiller`: the standard workloads of `tiller bench`, timed in-process
+//! (median and minimum over repetitions after a warm-up).
+
+fn main() {
+    faer::set_global_parallelism(faer::Par::Seq);
+    println!("c2d (ZOH, Ts = 0.1): n, m, median ms, min ms, reps");
+    for r in tiller::bench::bench_c2d(2.0) {
+        println!(
+            "{:>5} {:>4} {:>10.4} {:>10.4} {:>6}",
+            r.n,
+            r.m,
+            r.timing.median_s * 1e3,
+            r.timing.min_s * 1e3,
+            r.timing.reps
+        );
+    }
+}

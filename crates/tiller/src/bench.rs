@@ -1,0 +1,88 @@
+//! Standard benchmark workloads, shared by `tiller bench` and `cargo bench`, so users can
+//! compare tiller with other tools on their own machine with the same inputs.
+
+use crate::discretize::{c2d, Method};
+use crate::lti::{Domain, StateSpace};
+use crate::rng::Rng;
+use std::time::Instant;
+
+/// Timing of one workload: median and minimum seconds over `reps` repetitions.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Timing {
+    /// Median wall time of one repetition (s).
+    pub median_s: f64,
+    /// Fastest repetition (s).
+    pub min_s: f64,
+    /// Number of timed repetitions.
+    pub reps: usize,
+}
+
+/// Runs `f` once to warm up, then repeatedly until `budget_s` seconds have passed
+/// (at least 5 and at most `max_reps` repetitions), and returns median and minimum.
+pub fn time<F: FnMut()>(mut f: F, budget_s: f64, max_reps: usize) -> Timing {
+    f();
+    let start = Instant::now();
+    let mut t = Vec::new();
+    while t.len() < 5 || (t.len() < max_reps && start.elapsed().as_secs_f64() < budget_s) {
+        let s = Instant::now();
+        f();
+        t.push(s.elapsed().as_secs_f64());
+    }
+    t.sort_by(|a, b| a.total_cmp(b));
+    Timing {
+        median_s: t[t.len() / 2],
+        min_s: t[0],
+        reps: t.len(),
+    }
+}
+
+/// The c2d workload: A = randn(n, n)/√n, B = randn(n, m) with m = max(1, n/4), C = I,
+/// D = 0, from seed 1 (row-major fill); discretised by ZOH at Ts = 0.1.
+pub fn c2d_workload(n: usize) -> StateSpace {
+    let m = (n / 4).max(1);
+    let mut r = Rng::new(1);
+    let a = crate::linalg::scale(1.0 / (n as f64).sqrt(), r.randn(n, n).as_ref());
+    let b = r.randn(n, m);
+    StateSpace::new(
+        a,
+        b,
+        faer::Mat::identity(n, n),
+        faer::Mat::zeros(n, m),
+        Domain::Continuous,
+    )
+    .expect("workload dimensions are consistent")
+}
+
+/// One row of the c2d benchmark.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct C2dRow {
+    /// States.
+    pub n: usize,
+    /// Inputs.
+    pub m: usize,
+    /// Timing.
+    pub timing: Timing,
+}
+
+/// Times ZOH c2d at n = 4, 64, 256.
+pub fn bench_c2d(budget_s: f64) -> Vec<C2dRow> {
+    [4usize, 64, 256]
+        .iter()
+        .map(|&n| {
+            let sys = c2d_workload(n);
+            let timing = time(
+                || {
+                    let d = c2d(&sys, 0.1, Method::Zoh).expect("the workload discretises");
+                    std::hint::black_box(d);
+                },
+                budget_s,
+                10_000,
+            );
+            C2dRow {
+                n,
+                m: sys.m(),
+                timing,
+            }
+        })
+        .collect()
+}
