@@ -16,9 +16,17 @@
 #![no_std]
 #![warn(missing_docs)]
 
+#[cfg(test)]
+extern crate std;
+
+mod dlqti;
+mod layout;
+mod lqg;
 mod real;
 mod state_feedback;
 
+pub use dlqti::Dlqti;
+pub use lqg::{BadBlock, Lqg};
 pub use real::Real;
 pub use state_feedback::StateFeedback;
 

@@ -22,14 +22,16 @@
 
 pub mod analysis;
 pub mod bench;
+pub mod design;
 pub mod discretize;
 pub mod error;
 pub mod linalg;
 pub mod lti;
 pub mod plants;
+pub mod riccati;
 pub mod rng;
 
-pub use error::ModelError;
+pub use error::{ModelError, RiccatiError};
 pub use faer::{c64, Mat, MatRef};
 
 // The README's Rust example is compiled and run as a doctest, so it stays true.

@@ -3,9 +3,13 @@
 
 mod expm;
 mod logm;
+mod lyapunov;
+mod schur;
 
 pub use expm::{expm, expm_zoh};
 pub use logm::{logm, sqrtm};
+pub use lyapunov::{dlyap, lyap, sylvester};
+pub use schur::{reorder, schur, schur_c, Schur};
 
 use crate::error::{ModelError, Result};
 use faer::linalg::solvers::Solve;

@@ -14,7 +14,7 @@ mod tf;
 pub use convert::{minreal, ss2tf, tf2ss, tfm2ss, MINREAL_TOL};
 pub use interconnect::{append, feedback, parallel, series, FeedbackSign};
 pub use poly::Poly;
-pub use statespace::StateSpace;
+pub use statespace::{fmt_complex, StateSpace};
 pub use tf::{Tf, TfMatrix};
 
 use crate::error::{ModelError, Result};

@@ -265,7 +265,7 @@ impl StateSpace {
             return Err(ModelError::Singular(format!(
                 "{} = {} is a pole of the model",
                 self.domain.var(),
-                fmt_c(x)
+                fmt_complex(x)
             )));
         }
         Ok(&linalg::to_complex(self.c.as_ref()) * &sol + &d)
@@ -331,7 +331,7 @@ impl StateSpace {
 }
 
 /// Formats a complex number compactly.
-pub(crate) fn fmt_c(z: c64) -> String {
+pub fn fmt_complex(z: c64) -> String {
     if z.im == 0.0 {
         format!("{}", z.re)
     } else {

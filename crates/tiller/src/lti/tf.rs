@@ -74,7 +74,7 @@ impl Tf {
             return Err(ModelError::Singular(format!(
                 "{} = {} is a pole of the transfer function",
                 self.domain.var(),
-                super::statespace::fmt_c(x)
+                super::statespace::fmt_complex(x)
             )));
         }
         Ok(n / d)

@@ -1,0 +1,71 @@
+//! LQ regulators: MATLAB's `lqr` and `dlqr` forms, u = −K x.
+
+use crate::c64;
+use crate::riccati::{self, Options, Problem, Report, Result};
+use faer::{Mat, MatRef};
+
+/// An LQ design: gain, Riccati solution and closed-loop poles.
+#[derive(Clone, Debug)]
+pub struct Lq {
+    /// K with u = −K x: (R + BᵀPB)⁻¹(BᵀPA + Nᵀ) (discrete) or R⁻¹(BᵀP + Nᵀ) (continuous).
+    pub k: Mat<f64>,
+    /// The stabilising Riccati solution P.
+    pub p: Mat<f64>,
+    /// Closed-loop poles, eig(A − BK).
+    pub poles: Vec<c64>,
+    /// Solver report.
+    pub report: Report,
+}
+
+impl From<riccati::Solution> for Lq {
+    fn from(s: riccati::Solution) -> Self {
+        Lq {
+            k: s.k,
+            p: s.x,
+            poles: s.poles,
+            report: s.report,
+        }
+    }
+}
+
+impl Lq {
+    /// The regulator as a tiller-core runtime (u = −K x) over a host buffer; `None` when
+    /// the gain does not have `M` rows and `N` columns.
+    pub fn runtime<const N: usize, const M: usize>(
+        &self,
+    ) -> Option<tiller_core::StateFeedback<f64, N, M>> {
+        if self.k.nrows() != M || self.k.ncols() != N {
+            return None;
+        }
+        tiller_core::StateFeedback::from_f64(&super::row_major(self.k.as_ref()))
+    }
+}
+
+/// Discrete LQR: minimises Σ xᵀQx + uᵀRu for x(k+1) = A x(k) + B u(k).
+///
+/// ```
+/// use tiller::design::dlqr;
+/// use tiller::linalg::{diag, from_rows};
+/// let a = from_rows(&[vec![1.0, 0.1], vec![0.0, 1.0]]).unwrap();
+/// let b = from_rows(&[vec![0.005], vec![0.1]]).unwrap();
+/// let d = dlqr(a.as_ref(), b.as_ref(), diag(&[1.0, 1.0]).as_ref(), diag(&[1.0]).as_ref()).unwrap();
+/// assert!(d.poles.iter().all(|z| z.norm() < 1.0));
+/// ```
+pub fn dlqr(a: MatRef<f64>, b: MatRef<f64>, q: MatRef<f64>, r: MatRef<f64>) -> Result<Lq> {
+    dlqr_with(&Problem::new(a, b, q, r), &Options::default())
+}
+
+/// Discrete LQR of a [`Problem`] (cross term N as `s`).
+pub fn dlqr_with(p: &Problem, o: &Options) -> Result<Lq> {
+    riccati::dare_with(p, o).map(Lq::from)
+}
+
+/// Continuous LQR: minimises ∫ xᵀQx + uᵀRu for ẋ = A x + B u.
+pub fn lqr(a: MatRef<f64>, b: MatRef<f64>, q: MatRef<f64>, r: MatRef<f64>) -> Result<Lq> {
+    lqr_with(&Problem::new(a, b, q, r), &Options::default())
+}
+
+/// Continuous LQR of a [`Problem`].
+pub fn lqr_with(p: &Problem, o: &Options) -> Result<Lq> {
+    riccati::care_with(p, o).map(Lq::from)
+}

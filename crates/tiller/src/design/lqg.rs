@@ -1,0 +1,141 @@
+//! LQG in velocity form with DC-gain precompensation (the helicopter case study;
+//! conventions in docs/case-studies.md):
+//!
+//! K_s = C (I − A)⁻¹ B, P_c = K_s⁻¹, B_pc = B P_c,
+//! A_a = [[I, C A], [0, A]], B_a = [[C B_pc], [B_pc]], C_a = [I 0]  (x_a = [y; Δx]),
+//! K = dlqr(A_a, B_a, Q_lq, R_lq), K_y = the first p columns of K,
+//! L = the predictor gain of the dual DARE (A_aᵀ, C_aᵀ, Q_kf, R_kf) (= dlqr(A_aᵀ, C_aᵀ, Q_kf, R_kf)ᵀ).
+
+use super::{cols, dlqr, row_major, Kalman};
+use crate::c64;
+use crate::error::RiccatiError;
+use crate::linalg::{self, block2};
+use crate::lti::StateSpace;
+use crate::riccati::{Report, Result};
+use faer::{Mat, MatRef};
+
+/// The LQG design and everything a report needs.
+#[derive(Clone, Debug)]
+pub struct LqgDesign {
+    /// DC gain K_s.
+    pub ks: Mat<f64>,
+    /// Precompensator P_c = K_s⁻¹.
+    pub pc: Mat<f64>,
+    /// Augmented A_a.
+    pub aa: Mat<f64>,
+    /// Augmented B_a.
+    pub ba: Mat<f64>,
+    /// Augmented C_a = [I 0].
+    pub ca: Mat<f64>,
+    /// Regulator gain K (Δu = −K x̂ + K_y r).
+    pub k: Mat<f64>,
+    /// Reference gain K_y.
+    pub ky: Mat<f64>,
+    /// Riccati solution of the regulator.
+    pub p: Mat<f64>,
+    /// The estimator (predictor gain `l`, filter gain `m`, covariances).
+    pub kalman: Kalman,
+    /// Regulator poles eig(A_a − B_a K).
+    pub poles_regulator: Vec<c64>,
+    /// Estimator poles eig(A_a − L C_a).
+    pub poles_estimator: Vec<c64>,
+    /// Regulator solver report.
+    pub report: Report,
+}
+
+/// Designs the velocity-form LQG of a discrete model (square: m = p). `q_kf = None` means
+/// C_aᵀ C_a, the helicopter thesis's choice.
+pub fn lqg_velocity(
+    sys: &StateSpace,
+    q_lq: MatRef<f64>,
+    r_lq: MatRef<f64>,
+    q_kf: Option<MatRef<f64>>,
+    r_kf: MatRef<f64>,
+) -> Result<LqgDesign> {
+    if !sys.domain().is_discrete() {
+        return Err(RiccatiError::Unsupported(
+            "the velocity-form LQG is designed on a discrete model".into(),
+        ));
+    }
+    let (n, m, p) = (sys.n(), sys.m(), sys.p());
+    if m != p {
+        return Err(RiccatiError::Unsupported(format!(
+            "the DC-gain precompensator needs as many inputs as outputs; the model has {m} inputs and {p} outputs"
+        )));
+    }
+    let na = n + p;
+    super::dims("Q_lq", q_lq, na, na)?;
+    super::dims("R_lq", r_lq, m, m)?;
+    super::dims("R_kf", r_kf, p, p)?;
+    let ks = sys.dcgain()?;
+    let pc = linalg::inv(
+        ks.as_ref(),
+        "the DC gain Ks (the plant has a transmission zero at z = 1)",
+    )?;
+    let (a, b, c) = (sys.a(), sys.b(), sys.c());
+    let bpc = b * &pc;
+    let aa = block2(
+        Mat::<f64>::identity(p, p).as_ref(),
+        (c * a).as_ref(),
+        Mat::<f64>::zeros(n, p).as_ref(),
+        a,
+    );
+    let ba = linalg::vcat((c * &bpc).as_ref(), bpc.as_ref());
+    let ca = linalg::hcat(
+        Mat::<f64>::identity(p, p).as_ref(),
+        Mat::<f64>::zeros(p, n).as_ref(),
+    );
+    let reg = dlqr(aa.as_ref(), ba.as_ref(), q_lq, r_lq)?;
+    let ky = cols(reg.k.as_ref(), 0, p);
+    let qkf = match q_kf {
+        Some(q) => {
+            super::dims("Q_kf", q, na, na)?;
+            q.to_owned()
+        }
+        None => ca.transpose() * &ca,
+    };
+    // The process noise enters every augmented state directly: G = I, Qn = Q_kf.
+    let kalman = super::dlqe(
+        aa.as_ref(),
+        Mat::<f64>::identity(na, na).as_ref(),
+        ca.as_ref(),
+        qkf.as_ref(),
+        r_kf,
+    )?;
+    Ok(LqgDesign {
+        ks,
+        pc,
+        poles_estimator: kalman.poles.clone(),
+        aa,
+        ba,
+        ca,
+        k: reg.k,
+        ky,
+        p: reg.p,
+        kalman,
+        poles_regulator: reg.poles,
+        report: reg.report,
+    })
+}
+
+impl LqgDesign {
+    /// The design as the tiller-core runtime the simulator and the device run.
+    pub fn runtime(&self) -> tiller_core::Lqg<f64, Vec<f64>> {
+        let (na, m, p) = (self.aa.nrows(), self.ba.ncols(), self.ca.nrows());
+        let len = tiller_core::Lqg::<f64, Vec<f64>>::storage_len(na, m, p);
+        let mut rt =
+            tiller_core::Lqg::new(na, m, p, vec![0.0; len]).expect("buffer sized by storage_len");
+        let rm = |x: &Mat<f64>| row_major(x.as_ref());
+        rt.load(
+            &rm(&self.k),
+            &rm(&self.ky),
+            &rm(&self.pc),
+            &rm(&self.aa),
+            &rm(&self.ba),
+            &rm(&self.ca),
+            &rm(&self.kalman.l),
+        )
+        .expect("blocks sized by the design");
+        rt
+    }
+}

@@ -1,0 +1,44 @@
+//! Optimal design on top of [`crate::riccati`]: LQ regulators, Kalman filters, the
+//! velocity-form LQG of the helicopter case study, DLQT-I tracking of the USV case study
+//! and MATLAB's LQI. Each design hands its gains to a tiller-core runtime.
+
+mod kalman;
+mod lq;
+mod lqg;
+mod tracking;
+
+pub use kalman::{dlqe, lqe, Kalman};
+pub use lq::{dlqr, dlqr_with, lqr, lqr_with, Lq};
+pub use lqg::{lqg_velocity, LqgDesign};
+pub use tracking::{dlqt_i, lqi, Dlqti, Lqi};
+
+use crate::error::RiccatiError;
+use faer::{Mat, MatRef};
+
+/// Row-major copy of a matrix, the layout the tiller-core runtimes load.
+pub fn row_major(m: MatRef<f64>) -> Vec<f64> {
+    (0..m.nrows())
+        .flat_map(|i| (0..m.ncols()).map(move |j| m[(i, j)]))
+        .collect()
+}
+
+pub(crate) fn dims(
+    name: &'static str,
+    m: MatRef<f64>,
+    rows: usize,
+    cols: usize,
+) -> Result<(), RiccatiError> {
+    if m.nrows() != rows || m.ncols() != cols {
+        return Err(RiccatiError::Shape {
+            name,
+            expected: format!("{rows}x{cols}"),
+            rows: m.nrows(),
+            cols: m.ncols(),
+        });
+    }
+    Ok(())
+}
+
+pub(crate) fn cols(m: MatRef<f64>, start: usize, n: usize) -> Mat<f64> {
+    m.submatrix(0, start, m.nrows(), n).to_owned()
+}

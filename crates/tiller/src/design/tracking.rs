@@ -1,0 +1,141 @@
+//! Tracking with integral action.
+//!
+//! - [`dlqt_i`]: Ruscio's DLQT-I as in the USV case study: Ã = [[A_d, 0], [C_d, I]],
+//!   B̃ = [[B_d], [0]], C̃ = [C_d I], Q̃ = C̃ᵀ Q C̃, K = −(R + B̃ᵀP̃B̃)⁻¹B̃ᵀP̃Ã (negative gains),
+//!   law u(k) = u(k−1) + K₁(x(k) − x(k−1)) + K₂(y(k−1) − r(k)).
+//! - [`lqi`]: MATLAB's `lqi`: the integrator ẋ_i = r − y (continuous) or
+//!   x_i(k+1) = x_i(k) + T_s (r(k) − y(k)) (discrete), u = −K [x; x_i].
+
+use super::{cols, row_major};
+use crate::c64;
+use crate::error::RiccatiError;
+use crate::linalg::{self, block2};
+use crate::lti::StateSpace;
+use crate::riccati::{self, Options, Problem, Report, Result};
+use faer::{Mat, MatRef};
+
+/// A DLQT-I design.
+#[derive(Clone, Debug)]
+pub struct Dlqti {
+    /// Ã.
+    pub a_aug: Mat<f64>,
+    /// B̃.
+    pub b_aug: Mat<f64>,
+    /// C̃ = [C_d I].
+    pub c_aug: Mat<f64>,
+    /// Q̃ = C̃ᵀ Q C̃.
+    pub q_aug: Mat<f64>,
+    /// P̃.
+    pub p: Mat<f64>,
+    /// K = [K₁ K₂] (negative sign convention).
+    pub k: Mat<f64>,
+    /// K₁ (m×n), on x(k) − x(k−1).
+    pub k1: Mat<f64>,
+    /// K₂ (m×p), on y(k−1) − r(k).
+    pub k2: Mat<f64>,
+    /// Closed-loop poles eig(Ã + B̃K).
+    pub poles: Vec<c64>,
+    /// C_d, kept for the runtime.
+    pub c: Mat<f64>,
+    /// Solver report.
+    pub report: Report,
+}
+
+/// DLQT-I of a discrete model with output weight Q (p×p) and input weight R (m×m).
+pub fn dlqt_i(sys: &StateSpace, q: MatRef<f64>, r: MatRef<f64>) -> Result<Dlqti> {
+    if !sys.domain().is_discrete() {
+        return Err(RiccatiError::Unsupported(
+            "DLQT-I is designed on a discrete model (add discretize = { ts, method })".into(),
+        ));
+    }
+    let (n, m, p) = (sys.n(), sys.m(), sys.p());
+    super::dims("Q", q, p, p)?;
+    super::dims("R", r, m, m)?;
+    let a_aug = block2(
+        sys.a(),
+        Mat::<f64>::zeros(n, p).as_ref(),
+        sys.c(),
+        Mat::<f64>::identity(p, p).as_ref(),
+    );
+    let b_aug = linalg::vcat(sys.b(), Mat::<f64>::zeros(p, m).as_ref());
+    let c_aug = linalg::hcat(sys.c(), Mat::<f64>::identity(p, p).as_ref());
+    let q_aug = riccati::sym((c_aug.transpose() * q * &c_aug).as_ref());
+    let s = riccati::dare_with(
+        &Problem::new(a_aug.as_ref(), b_aug.as_ref(), q_aug.as_ref(), r),
+        &Options::default(),
+    )?;
+    let k = -&s.k;
+    Ok(Dlqti {
+        k1: cols(k.as_ref(), 0, n),
+        k2: cols(k.as_ref(), n, p),
+        c: sys.c().to_owned(),
+        a_aug,
+        b_aug,
+        c_aug,
+        q_aug,
+        p: s.x,
+        k,
+        poles: s.poles,
+        report: s.report,
+    })
+}
+
+impl Dlqti {
+    /// The design as the tiller-core runtime (measurement: the full state x).
+    pub fn runtime(&self) -> tiller_core::Dlqti<f64, Vec<f64>> {
+        let (n, m, p) = (self.k1.ncols(), self.k1.nrows(), self.k2.ncols());
+        let len = tiller_core::Dlqti::<f64, Vec<f64>>::storage_len(n, m, p);
+        let mut rt =
+            tiller_core::Dlqti::new(n, m, p, vec![0.0; len]).expect("buffer sized by storage_len");
+        rt.load(
+            &row_major(self.k1.as_ref()),
+            &row_major(self.k2.as_ref()),
+            &row_major(self.c.as_ref()),
+        )
+        .expect("blocks sized by the design");
+        rt
+    }
+}
+
+/// An LQI design (MATLAB's `lqi`).
+#[derive(Clone, Debug)]
+pub struct Lqi {
+    /// K = [K_x K_i], u = −K [x; x_i].
+    pub k: Mat<f64>,
+    /// Riccati solution of the augmented problem.
+    pub p: Mat<f64>,
+    /// Closed-loop poles of the augmented loop.
+    pub poles: Vec<c64>,
+    /// Solver report.
+    pub report: Report,
+}
+
+/// LQI for a continuous or discrete model: Q is (n + p)×(n + p), R is m×m.
+pub fn lqi(sys: &StateSpace, q: MatRef<f64>, r: MatRef<f64>) -> Result<Lqi> {
+    let (n, m, p) = (sys.n(), sys.m(), sys.p());
+    super::dims("Q", q, n + p, n + p)?;
+    super::dims("R", r, m, m)?;
+    let h = sys.ts().unwrap_or(1.0);
+    let (corner, sign) = match sys.ts() {
+        Some(_) => (Mat::<f64>::identity(p, p), -h),
+        None => (Mat::<f64>::zeros(p, p), -1.0),
+    };
+    let a = block2(
+        sys.a(),
+        Mat::<f64>::zeros(n, p).as_ref(),
+        linalg::scale(sign, sys.c()).as_ref(),
+        corner.as_ref(),
+    );
+    let b = linalg::vcat(sys.b(), linalg::scale(sign, sys.d()).as_ref());
+    let prob = Problem::new(a.as_ref(), b.as_ref(), q, r);
+    let s = match sys.ts() {
+        Some(_) => riccati::dare_with(&prob, &Options::default())?,
+        None => riccati::care_with(&prob, &Options::default())?,
+    };
+    Ok(Lqi {
+        k: s.k,
+        p: s.x,
+        poles: s.poles,
+        report: s.report,
+    })
+}

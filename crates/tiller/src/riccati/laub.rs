@@ -1,0 +1,195 @@
+//! Laub's Schur method (A. J. Laub, "A Schur method for solving algebraic Riccati
+//! equations", IEEE TAC 24(6), 1979), in the form of the USV case study:
+//!
+//! DARE: Z = [[A + G A⁻ᵀ Q, −G A⁻ᵀ], [−A⁻ᵀ Q, A⁻ᵀ]], G = B R⁻¹ Bᵀ; CARE: the Hamiltonian
+//! H = [[A, −G], [−Q, −Aᵀ]]. An ordered Schur form puts the n stable eigenvalues first
+//! (|λ| < 1, Re λ < 0); its first n Schur vectors [U₁₁; U₂₁] span the stable invariant
+//! subspace and X = U₂₁ U₁₁⁻¹. tiller uses the complex Schur form with Givens swaps and
+//! takes X = Re(U₂₁ U₁₁⁻¹) (the imaginary part is roundoff: the subspace is real).
+
+use super::Result;
+use crate::c64;
+use crate::error::RiccatiError;
+use crate::linalg::{self, reorder, schur, Lu};
+use crate::lti::fmt_complex;
+use faer::linalg::solvers::Solve;
+use faer::{Mat, MatRef};
+
+/// Margin: eigenvalues within this relative distance of the boundary count as on it.
+const BOUNDARY_TOL: f64 = 1e-10;
+
+/// The symplectic matrix Z of Laub's DARE method; an error when A is singular.
+pub(super) fn symplectic(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>) -> Result<Mat<f64>> {
+    let n = a.nrows();
+    let lu = Lu::new(a.transpose(), "A").map_err(|e| {
+        RiccatiError::Unsupported(format!(
+            "{e}: Laub's Schur method needs A invertible; use the robust method (--method robust), which does not"
+        ))
+    })?;
+    let ait = lu.solve(Mat::<f64>::identity(n, n).as_ref()); // A⁻ᵀ
+    let aitq = &ait * q;
+    let z11 = a + g * &aitq;
+    let z12 = -(g * &ait);
+    let z21 = -&aitq;
+    Ok(linalg::block2(
+        z11.as_ref(),
+        z12.as_ref(),
+        z21.as_ref(),
+        ait.as_ref(),
+    ))
+}
+
+/// Ordered Schur form of `z` with `stable` eigenvalues first; X = Re(U₂₁U₁₁⁻¹). Also
+/// returns the Schur form for reports.
+fn stable_subspace_x(
+    z: MatRef<f64>,
+    n: usize,
+    stable: impl Fn(c64) -> bool,
+    dist: impl Fn(c64) -> f64,
+    what: &'static str,
+    boundary: &'static str,
+) -> Result<(Mat<f64>, linalg::Schur, Vec<c64>)> {
+    let mut sch = schur(z).map_err(RiccatiError::Model)?;
+    let original = sch.eigenvalues();
+    let scale = original.iter().fold(1.0f64, |m, v| m.max(v.norm()));
+    if let Some(z0) = original
+        .iter()
+        .copied()
+        .find(|&v| dist(v) <= BOUNDARY_TOL * scale)
+    {
+        return Err(RiccatiError::Boundary {
+            what,
+            boundary,
+            eigenvalue: fmt_complex(z0),
+        });
+    }
+    let k = reorder(&mut sch, stable);
+    if k != n {
+        return Err(RiccatiError::Boundary {
+            what,
+            boundary,
+            eigenvalue: format!("{k} stable eigenvalues instead of {n}"),
+        });
+    }
+    let u11 = sch.u.submatrix(0, 0, n, n).to_owned();
+    let u21 = sch.u.submatrix(n, 0, n, n).to_owned();
+    // X = U₂₁ U₁₁⁻¹ ⇔ U₁₁ᵀ Xᵀ = U₂₁ᵀ.
+    let lu = u11.transpose().partial_piv_lu();
+    let xt = lu.solve(u21.transpose());
+    let x = Mat::from_fn(n, n, |i, j| xt[(j, i)].re);
+    if !linalg::all_finite(x.as_ref()) {
+        return Err(RiccatiError::Singular(
+            "U11 is singular: the stable subspace is not a graph (no stabilising solution)".into(),
+        ));
+    }
+    Ok((x, sch, original))
+}
+
+/// X of the DARE with S = 0, E = I by Laub's method.
+pub(super) fn dare_schur(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>) -> Result<Mat<f64>> {
+    let n = a.nrows();
+    let z = symplectic(a, g, q)?;
+    stable_subspace_x(
+        z.as_ref(),
+        n,
+        |v| v.norm() < 1.0,
+        |v| (v.norm() - 1.0).abs(),
+        "symplectic matrix",
+        "unit circle",
+    )
+    .map(|r| r.0)
+}
+
+/// X of the CARE with S = 0, E = I by the Hamiltonian Schur method.
+pub(super) fn care_schur(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>) -> Result<Mat<f64>> {
+    let n = a.nrows();
+    let h = linalg::block2(
+        a.as_ref(),
+        (-g).as_ref(),
+        (-q).as_ref(),
+        (-a.transpose().to_owned()).as_ref(),
+    );
+    stable_subspace_x(
+        h.as_ref(),
+        n,
+        |v| v.re < 0.0,
+        |v| v.re.abs(),
+        "Hamiltonian matrix",
+        "imaginary axis",
+    )
+    .map(|r| r.0)
+}
+
+/// The intermediate matrices of Laub's DARE method, for teaching and reports (the USV
+/// thesis's appendix A). Schur vectors are unique only up to a unitary change of basis
+/// inside the invariant subspace, so `u11`, `u21` are given in one real orthonormal basis
+/// of the stable subspace (from the SVD of [Re U_s, Im U_s]); X = U₂₁U₁₁⁻¹ does not depend
+/// on that choice.
+#[derive(Clone, Debug)]
+pub struct LaubSteps {
+    /// G = B R⁻¹ Bᵀ.
+    pub g: Mat<f64>,
+    /// The symplectic matrix Z.
+    pub z: Mat<f64>,
+    /// Eigenvalues of Z in the order of the unordered Schur form.
+    pub eigenvalues: Vec<c64>,
+    /// Eigenvalues after ordering (the n stable ones first).
+    pub ordered: Vec<c64>,
+    /// Upper block of a real orthonormal basis of the stable subspace.
+    pub u11: Mat<f64>,
+    /// Lower block of that basis.
+    pub u21: Mat<f64>,
+    /// Z restricted to the stable subspace in that basis: Uᵀ Z U (its eigenvalues are the
+    /// stable ones).
+    pub s11: Mat<f64>,
+    /// X = U₂₁ U₁₁⁻¹.
+    pub x: Mat<f64>,
+}
+
+/// Laub's method step by step for the DARE (S = 0, E = I, A invertible, R > 0).
+pub fn laub_dare_steps(
+    a: MatRef<f64>,
+    b: MatRef<f64>,
+    q: MatRef<f64>,
+    r: MatRef<f64>,
+) -> Result<LaubSteps> {
+    let p = super::Problem::new(a, b, q, r);
+    let (p, warnings) = super::validate(&p, &super::Options::default())?;
+    let red = super::reduce(&p, warnings)?;
+    let n = a.nrows();
+    let z = symplectic(&red.a, &red.g, &red.q)?;
+    let (x, sch, original) = stable_subspace_x(
+        z.as_ref(),
+        n,
+        |v| v.norm() < 1.0,
+        |v| (v.norm() - 1.0).abs(),
+        "symplectic matrix",
+        "unit circle",
+    )?;
+    // Real orthonormal basis of span(U_s): left singular vectors of [Re U_s, Im U_s].
+    let us = sch.u.submatrix(0, 0, 2 * n, n);
+    let stacked = Mat::from_fn(2 * n, 2 * n, |i, j| {
+        if j < n {
+            us[(i, j)].re
+        } else {
+            us[(i, j - n)].im
+        }
+    });
+    let basis = linalg::range_basis(stacked.as_ref(), 1e-8).map_err(RiccatiError::Model)?;
+    let basis = basis
+        .submatrix(0, 0, 2 * n, n.min(basis.ncols()))
+        .to_owned();
+    let u11 = basis.submatrix(0, 0, n, basis.ncols()).to_owned();
+    let u21 = basis.submatrix(n, 0, n, basis.ncols()).to_owned();
+    let s11 = basis.transpose() * &z * &basis;
+    Ok(LaubSteps {
+        g: red.g,
+        z,
+        eigenvalues: original,
+        ordered: sch.eigenvalues(),
+        u11,
+        u21,
+        s11,
+        x: super::sym(x.as_ref()),
+    })
+}
