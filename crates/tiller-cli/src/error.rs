@@ -1,7 +1,7 @@
 //! The CLI's error: a one-line message and the exit status it maps to.
 
 use std::fmt;
-use tiller::ModelError;
+use tiller::{ModelError, RiccatiError};
 
 /// Exit status classes: 2 for bad input (files, keys, options), 1 for numerical failure.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -48,6 +48,19 @@ impl CliError {
         let kind = match e {
             ModelError::Singular(_) | ModelError::Numerical(_) => Kind::Numerical,
             _ => Kind::Input,
+        };
+        let mut out = CliError::input(file, key, e);
+        out.kind = kind;
+        out
+    }
+
+    /// A Riccati/design error: malformed weights and unsupported requests are bad input
+    /// (exit 2); a problem without a stabilising solution is a numerical failure (exit 1).
+    pub fn riccati(file: &str, key: &str, e: RiccatiError) -> Self {
+        let kind = if e.is_input_error() {
+            Kind::Input
+        } else {
+            Kind::Numerical
         };
         let mut out = CliError::input(file, key, e);
         out.kind = kind;

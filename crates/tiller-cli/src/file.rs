@@ -276,6 +276,40 @@ impl<'a> Table<'a> {
         }
     }
 
+    /// A weight matrix of size `size`×`size`: a flat array is its diagonal, an array of
+    /// rows the full matrix, a number a 1×1 matrix. The size is checked here so that the
+    /// error names the key.
+    pub fn weight(&self, k: &str, size: usize) -> Result<Option<Mat<f64>>, CliError> {
+        let Some(n) = self.get(k) else {
+            return Ok(None);
+        };
+        let flat = matches!(n, Node::Arr(a) if a.iter().all(|v| matches!(v, Node::Num(_))) && !a.is_empty());
+        let w = if flat {
+            let d = self.vector(k)?.unwrap_or_default();
+            if d.len() != size {
+                return Err(self.err(
+                    k,
+                    format!("a diagonal weight needs {size} entries, got {}", d.len()),
+                ));
+            }
+            tiller::linalg::diag(&d)
+        } else {
+            let w = self.matrix(k)?.unwrap_or_else(|| Mat::zeros(0, 0));
+            if w.nrows() != size || w.ncols() != size {
+                return Err(self.err(
+                    k,
+                    format!(
+                        "must be {size}x{size} (or a diagonal of {size} entries), got {}x{}",
+                        w.nrows(),
+                        w.ncols()
+                    ),
+                ));
+            }
+            w
+        };
+        Ok(Some(w))
+    }
+
     /// A sub-table.
     pub fn table(&self, k: &str) -> Result<Option<Table<'a>>, CliError> {
         match self.get(k) {

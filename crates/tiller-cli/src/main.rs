@@ -58,6 +58,40 @@ enum Command {
         /// Model file.
         file: PathBuf,
     },
+    /// Stabilising solution of the discrete algebraic Riccati equation in FILE (a, b, q, r,
+    /// optional s, e at top level).
+    Dare {
+        /// Riccati problem file.
+        file: PathBuf,
+        /// robust (doubling + Newton; default) or schur (Laub's method).
+        #[arg(long, default_value = "robust")]
+        method: String,
+        /// Also print Laub's intermediate matrices (Z, eigenvalues, U11, U21, S11).
+        #[arg(long)]
+        explain: bool,
+        /// Refuse a non-symmetric Q or R instead of symmetrising it with a warning.
+        #[arg(long)]
+        strict: bool,
+    },
+    /// Stabilising solution of the continuous algebraic Riccati equation in FILE.
+    Care {
+        /// Riccati problem file.
+        file: PathBuf,
+        /// robust (Hamiltonian Schur + Newton; default) or schur (unrefined).
+        #[arg(long, default_value = "robust")]
+        method: String,
+        /// Also print the Hamiltonian matrix, its ordered eigenvalues and U11, U21.
+        #[arg(long)]
+        explain: bool,
+        /// Refuse a non-symmetric Q or R instead of symmetrising it with a warning.
+        #[arg(long)]
+        strict: bool,
+    },
+    /// Run the [design] of a file (dlqr, lqr, kalman, lqg, dlqt-i, lqi) on its [model].
+    Design {
+        /// Experiment or model file with [model] and [design].
+        file: PathBuf,
+    },
     /// Run tiller's standard benchmark workloads.
     Bench {
         /// Run only this workload.
@@ -84,6 +118,31 @@ fn run(cli: &Cli) -> Result<Output, CliError> {
             prewarp,
         } => cmd::convert::run_d2c(file, cmd::convert::method(method, *prewarp)?),
         Command::Tf { file } => cmd::convert::run_tf(file),
+        Command::Dare {
+            file,
+            method,
+            explain,
+            strict,
+        } => cmd::riccati::run(
+            file,
+            cmd::riccati::Equation::Dare,
+            cmd::riccati::method(method)?,
+            *strict,
+            *explain,
+        ),
+        Command::Care {
+            file,
+            method,
+            explain,
+            strict,
+        } => cmd::riccati::run(
+            file,
+            cmd::riccati::Equation::Care,
+            cmd::riccati::method(method)?,
+            *strict,
+            *explain,
+        ),
+        Command::Design { file } => cmd::design::run(file),
         Command::Bench { only, budget } => cmd::bench::run(only.as_deref(), *budget),
     }
 }

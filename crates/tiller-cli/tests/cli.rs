@@ -467,4 +467,479 @@ fn bench_json_shape() {
         }
     }
     assert_eq!(tiller(&["bench", "--only", "nope"]).code, 2);
+    let v = json_of(&["bench", "--only", "dare", "--budget", "0", "--json"]);
+    let rows = v["dare"].as_array().unwrap();
+    assert_eq!(
+        rows.iter()
+            .map(|r| r["m"].as_u64().unwrap())
+            .collect::<Vec<_>>(),
+        vec![1, 4, 16, 64]
+    );
+    for r in rows {
+        assert!(r["rel_residual"].as_f64().unwrap() < 1e-12);
+    }
+}
+
+const DATA: &str = "crates/tiller-cli/tests/data";
+
+fn data(name: &str) -> String {
+    format!("{DATA}/{name}")
+}
+
+fn json_of(args: &[&str]) -> Value {
+    let r = tiller(args);
+    assert_eq!(r.code, 0, "{args:?}: {}", r.stderr);
+    serde_json::from_str(&r.stdout).expect("stdout is JSON")
+}
+
+/// Every entry of `got` (a JSON matrix) within `abs + rel·|want|` of `want`.
+fn close(got: &Value, want: &[&[f64]], rel: f64, abs: f64, what: &str) {
+    for (i, row) in want.iter().enumerate() {
+        for (j, &w) in row.iter().enumerate() {
+            let g = got[i][j].as_f64().unwrap_or(f64::NAN);
+            assert!(
+                (g - w).abs() <= abs + rel * w.abs(),
+                "{what}[{i}][{j}] = {g}, want {w}"
+            );
+        }
+    }
+}
+
+#[test]
+fn golden_riccati_and_design() {
+    golden(
+        "dare_usv_xg0",
+        &["dare", &data("dare_usv_xg0.toml"), "--json"],
+    );
+    golden(
+        "dare_cross_descriptor",
+        &["dare", &data("dare_cross_descriptor.toml"), "--json"],
+    );
+    golden(
+        "care_explain",
+        &[
+            "care",
+            &data("care_double_integrator.toml"),
+            "--explain",
+            "--json",
+        ],
+    );
+    golden(
+        "dare_explain_usv",
+        &[
+            "dare",
+            &data("dare_usv_xg0.toml"),
+            "--method",
+            "schur",
+            "--explain",
+            "--json",
+        ],
+    );
+    golden(
+        "design_helicopter_lqg",
+        &["design", "examples/helicopter_lqg.toml", "--json"],
+    );
+    golden(
+        "design_usv_full_dlqr",
+        &["design", "examples/usv_full_dlqr.toml", "--json"],
+    );
+    golden(
+        "design_usv_xg0_dlqt",
+        &["design", "examples/usv_xg0_dlqt.toml", "--json"],
+    );
+    golden(
+        "design_kalman_helicopter",
+        &["design", &data("kalman_helicopter.toml"), "--json"],
+    );
+    golden(
+        "design_lqi_bench",
+        &["design", &data("lqr_lqi_bench.toml"), "--json"],
+    );
+}
+
+#[test]
+fn design_reproduces_case_values() {
+    // Helicopter, eqs. (13), (14), (39), (40), (49): relative 1e-3, absolute 5e-4.
+    let v = json_of(&["design", "examples/helicopter_lqg.toml", "--json"]);
+    close(
+        &v["ks"],
+        &[&[4.4654, -2.2757], &[0.0324, 1.3932]],
+        1e-3,
+        5e-4,
+        "ks",
+    );
+    close(
+        &v["pc"],
+        &[&[0.2213, 0.3615], &[-0.0052, 0.7094]],
+        1e-3,
+        5e-4,
+        "pc",
+    );
+    close(
+        &v["k"],
+        &[
+            &[0.2615, 0.0635, 8.1189, 2.1011, 2.6312, 1.8042],
+            &[0.0158, 0.0384, 0.5066, 0.3577, 0.2093, 0.0599],
+        ],
+        1e-3,
+        5e-4,
+        "k",
+    );
+    close(
+        &v["ky"],
+        &[&[0.2615, 0.0635], &[0.0158, 0.0384]],
+        1e-3,
+        5e-4,
+        "ky",
+    );
+    // L = 1/φ on the output rows (Q_kf = Ca'Ca, R_kf = I make each output a scalar
+    // random walk whose Riccati equation is x² = x + 1).
+    let phi_inv = (5f64.sqrt() - 1.0) / 2.0;
+    close(
+        &v["l"],
+        &[
+            &[phi_inv, 0.0],
+            &[0.0, phi_inv],
+            &[0.0; 2],
+            &[0.0; 2],
+            &[0.0; 2],
+            &[0.0; 2],
+        ],
+        1e-12,
+        1e-12,
+        "l",
+    );
+    assert!(v["residual"].as_f64().unwrap() < 1e-12);
+    // USV full model DLQR (eq. 4.27).
+    let u = json_of(&["design", "examples/usv_full_dlqr.toml", "--json"]);
+    close(
+        &u["p"],
+        &[
+            &[23.8936, 0.0, 0.0],
+            &[0.0, 29.7817, -1.0364],
+            &[0.0, -1.0364, 8.6744],
+        ],
+        1e-3,
+        5e-4,
+        "p",
+    );
+    close(
+        &u["k"],
+        &[
+            &[0.1218, 0.0, 0.0],
+            &[0.0, 0.0820, 0.0051],
+            &[0.0, -0.0238, 0.3994],
+        ],
+        1e-3,
+        5e-4,
+        "k",
+    );
+    // USV x_g = 0 DLQT-I: K of eq. (4.35) and P~ to its printed one decimal.
+    let d = json_of(&["design", "examples/usv_xg0_dlqt.toml", "--json"]);
+    close(
+        &d["k"],
+        &[
+            &[-16.0555, 0.0, 0.0, -0.9590, 0.0, 0.0],
+            &[0.0, -21.3753, 0.0, 0.0, -0.9703, 0.0],
+            &[0.0, 0.0, -5.4695, 0.0, 0.0, -0.8729],
+        ],
+        1e-3,
+        5e-4,
+        "k",
+    );
+    close(
+        &d["p"],
+        &[
+            &[3218.8, 0.0, 0.0, 200.2, 0.0, 0.0],
+            &[0.0, 7826.0, 0.0, 0.0, 365.9, 0.0],
+            &[0.0, 0.0, 128.8, 0.0, 0.0, 23.3],
+        ],
+        1e-3,
+        0.05,
+        "p",
+    );
+    // The Schur and robust methods agree on the case DARE.
+    let s = json_of(&[
+        "dare",
+        &data("dare_usv_xg0.toml"),
+        "--method",
+        "schur",
+        "--json",
+    ]);
+    let r = json_of(&["dare", &data("dare_usv_xg0.toml"), "--json"]);
+    for i in 0..3 {
+        for j in 0..3 {
+            let (a, b) = (
+                s["x"][i][j].as_f64().unwrap(),
+                r["x"][i][j].as_f64().unwrap(),
+            );
+            assert!((a - b).abs() <= 1e-10 * 30.0, "x[{i}][{j}]: {a} vs {b}");
+        }
+    }
+    assert_eq!(s["method"], "schur");
+    assert_eq!(r["method"], "robust");
+    // CARE closed form.
+    let c = json_of(&["care", &data("care_double_integrator.toml"), "--json"]);
+    let r3 = 3f64.sqrt();
+    close(&c["x"], &[&[r3, 1.0], &[1.0, r3]], 1e-13, 1e-13, "x");
+    close(&c["k"], &[&[1.0, r3]], 1e-13, 1e-13, "k");
+}
+
+#[test]
+fn design_tables_by_default() {
+    let r = tiller(&["design", "examples/helicopter_lqg.toml"]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    for s in [
+        "lqg design",
+        "Ks (DC gain) =",
+        "Ky (first p columns of K) =",
+        "L (Kalman predictor gain) =",
+    ] {
+        assert!(r.stdout.contains(s), "{s} in {}", r.stdout);
+    }
+    let r = tiller(&[
+        "dare",
+        &data("dare_usv_xg0.toml"),
+        "--method",
+        "schur",
+        "--explain",
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    for s in [
+        "Z (symplectic matrix) =",
+        "ordered, |lambda| < 1 first",
+        "U11",
+        "X = U21 U11^-1 =",
+    ] {
+        assert!(r.stdout.contains(s), "{s} in {}", r.stdout);
+    }
+}
+
+/// Runs `args` on a file holding `text`; checks the exit status and a one-line message
+/// naming the file and containing `want`.
+fn fails(name: &str, text: &str, args: &[&str], code: i32, want: &str) {
+    let p = bad(name, text);
+    let ps = p.to_str().unwrap();
+    let mut a = args.to_vec();
+    a.insert(1, ps);
+    let r = tiller(&a);
+    assert_eq!(r.code, code, "{name}: exit {} ({})", r.code, r.stderr);
+    assert_eq!(
+        r.stderr.lines().count(),
+        1,
+        "{name}: one line: {:?}",
+        r.stderr
+    );
+    assert!(
+        r.stderr.contains(ps),
+        "{name}: names the file: {}",
+        r.stderr
+    );
+    assert!(
+        r.stderr.contains(want),
+        "{name}: expected {want:?} in {:?}",
+        r.stderr
+    );
+    a.push("--json");
+    let j = tiller(&a);
+    assert_eq!(j.code, code);
+    let v: Value = serde_json::from_str(&j.stdout).unwrap();
+    assert!(v["error"].as_str().unwrap().contains(want));
+}
+
+#[test]
+fn riccati_bad_input() {
+    let ab = "a = [[0.9, 0.1], [0.0, 0.8]]\nb = [[0.0], [1.0]]\n";
+    fails(
+        "b_rows.toml",
+        "a = [[1, 0], [0, 1]]\nb = [[1]]\nq = [1, 1]\nr = [1]\n",
+        &["dare"],
+        2,
+        "b: has 1 rows, must have n = 2",
+    );
+    fails(
+        "q_size.toml",
+        &format!("{ab}q = [[1, 0, 0]]\nr = [1]\n"),
+        &["dare"],
+        2,
+        "q: must be 2x2 (or a diagonal of 2 entries), got 1x3",
+    );
+    fails(
+        "q_diag.toml",
+        &format!("{ab}q = [1, 1, 1]\nr = [1]\n"),
+        &["dare"],
+        2,
+        "q: a diagonal weight needs 2 entries, got 3",
+    );
+    fails(
+        "s_size.toml",
+        &format!("{ab}q = [1, 1]\nr = [1]\ns = [[1, 2]]\n"),
+        &["dare"],
+        2,
+        "s: must be 2x1",
+    );
+    fails(
+        "missing_r.toml",
+        &format!("{ab}q = [1, 1]\n"),
+        &["dare"],
+        2,
+        "r: missing",
+    );
+    fails(
+        "nan.toml",
+        &format!("{ab}q = [1, nan]\nr = [1]\n"),
+        &["dare"],
+        2,
+        "q[1]: not a finite number",
+    );
+    fails(
+        "typo.toml",
+        &format!("{ab}q = [1, 1]\nr = [1]\nqq = 1\n"),
+        &["dare"],
+        2,
+        "qq: unknown key",
+    );
+    fails(
+        "r_indef.toml",
+        &format!("{ab}q = [1, 1]\nr = [-1]\n"),
+        &["dare"],
+        2,
+        "R is not positive definite",
+    );
+    fails(
+        "r_indef_care.toml",
+        &format!("{ab}q = [1, 1]\nr = [0]\n"),
+        &["care"],
+        2,
+        "R is not positive definite",
+    );
+    // Not stabilisable: the unstable mode 2 is not reachable. No solution exists: exit 1.
+    fails(
+        "unstab.toml",
+        "a = [[2, 0], [0, 0.5]]\nb = [[0], [1]]\nq = [1, 1]\nr = [1]\n",
+        &["dare"],
+        1,
+        "(A, B) is not stabilisable: the mode 2",
+    );
+    fails(
+        "unstab_care.toml",
+        "a = [[1, 0], [0, -1]]\nb = [[0], [1]]\nq = [1, 1]\nr = [1]\n",
+        &["care"],
+        1,
+        "(A, B) is not stabilisable: the mode 1",
+    );
+    // Not detectable on the boundary: an unobservable integrator.
+    fails(
+        "undet.toml",
+        "a = [[1, 0], [0, 0.5]]\nb = [[1], [1]]\nq = [0, 1]\nr = [1]\n",
+        &["dare"],
+        1,
+        "not detectable",
+    );
+    // Laub's method with singular A: exit 2, recommending the robust method.
+    let r = tiller(&["dare", &data("dare_singular_a.toml"), "--method", "schur"]);
+    assert_eq!(r.code, 2);
+    assert!(
+        r.stderr.contains("use the robust method (--method robust)"),
+        "{}",
+        r.stderr
+    );
+    assert_eq!(tiller(&["dare", &data("dare_singular_a.toml")]).code, 0);
+    // Laub's method refuses S and E.
+    let r = tiller(&[
+        "dare",
+        &data("dare_cross_descriptor.toml"),
+        "--method",
+        "schur",
+    ]);
+    assert_eq!(r.code, 2);
+    assert!(r.stderr.contains("S = 0 and E = I only"), "{}", r.stderr);
+    // Non-symmetric Q: symmetrised with a warning, or refused under --strict.
+    let p = bad(
+        "asym.toml",
+        &format!("{ab}q = [[1, 0.2], [0, 1]]\nr = [1]\n"),
+    );
+    let v = json_of(&["dare", p.to_str().unwrap(), "--json"]);
+    let w = v["report"]["warnings"][0].as_str().unwrap();
+    assert!(w.contains("Q was not symmetric"), "{w}");
+    let r = tiller(&["dare", p.to_str().unwrap(), "--strict"]);
+    assert_eq!(r.code, 2);
+    assert!(r.stderr.contains("Q is not symmetric"), "{}", r.stderr);
+    assert_eq!(
+        tiller(&["dare", p.to_str().unwrap(), "--method", "qz"]).code,
+        2
+    );
+}
+
+#[test]
+fn design_bad_input() {
+    let model = "[model]\ndomain = \"discrete\"\nts = 0.1\na = [[0.9, 0.1], [0.0, 0.8]]\nb = [[0.0], [1.0]]\nc = [[1.0, 0.0]]\n";
+    fails(
+        "nodesign.toml",
+        model,
+        &["design"],
+        2,
+        "design: missing: the file needs a [design] table",
+    );
+    fails(
+        "kind.toml",
+        &format!("{model}[design]\nkind = \"hinf\"\n"),
+        &["design"],
+        2,
+        "design.kind: unknown design kind \"hinf\"",
+    );
+    fails(
+        "dlqr_q.toml",
+        &format!("{model}[design]\nkind = \"dlqr\"\nq = [1]\nr = [1]\n"),
+        &["design"],
+        2,
+        "design.q: a diagonal weight needs 2 entries, got 1",
+    );
+    fails(
+        "dlqr_key.toml",
+        &format!("{model}[design]\nkind = \"dlqr\"\nq = [1, 1]\nr = [1]\nrr = 2\n"),
+        &["design"],
+        2,
+        "design.rr: unknown key",
+    );
+    fails(
+        "lqr_discrete.toml",
+        &format!("{model}[design]\nkind = \"lqr\"\nq = [1, 1]\nr = [1]\n"),
+        &["design"],
+        2,
+        "\"lqr\" does not apply to a discrete model: use kind = \"dlqr\"",
+    );
+    fails(
+        "lqg_q.toml",
+        &format!("{model}[design]\nkind = \"lqg\"\nq_lq = [1, 1]\nr_lq = [1]\nr_kf = [1]\n"),
+        &["design"],
+        2,
+        "design.q_lq: a diagonal weight needs 3 entries, got 2",
+    );
+    fails("lqg_qkf.toml", &format!("{model}[design]\nkind = \"lqg\"\nq_lq = [1, 1, 1]\nr_lq = [1]\nq_kf = \"cc'\"\nr_kf = [1]\n"), &["design"], 2, "design.q_kf: unknown value \"cc'\"");
+    fails("lqg_aug.toml", &format!("{model}[design]\nkind = \"lqg\"\naugment = \"position\"\nq_lq = [1, 1, 1]\nr_lq = [1]\nr_kf = [1]\n"), &["design"], 2, "design.augment: only \"velocity\" is supported");
+    fails(
+        "kalman_noise.toml",
+        &format!("{model}[design]\nkind = \"kalman\"\n"),
+        &["design"],
+        2,
+        "design.qn: missing",
+    );
+    // A plant with a transmission zero at z = 1 has no DC-gain precompensator: exit 1.
+    let zero = "[model]\ndomain = \"discrete\"\nts = 0.1\na = [[0.5]]\nb = [[1.0]]\nc = [[1.0]]\nd = [[-2.0]]\n";
+    fails(
+        "lqg_zero.toml",
+        &format!("{zero}[design]\nkind = \"lqg\"\nq_lq = [1, 1]\nr_lq = [1]\nr_kf = [1]\n"),
+        &["design"],
+        1,
+        "Ks",
+    );
+    // A well-formed LQG on this small plant runs.
+    let ok = bad(
+        "lqg_ok.toml",
+        &format!("{model}[design]\nkind = \"lqg\"\nq_lq = [1, 1, 1]\nr_lq = [1]\nr_kf = [1]\n"),
+    );
+    let v = json_of(&["design", ok.to_str().unwrap(), "--json"]);
+    assert_eq!(v["kind"], "lqg");
+    assert_eq!(v["k"][0].as_array().unwrap().len(), 3);
 }

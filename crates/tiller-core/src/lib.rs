@@ -22,11 +22,13 @@ extern crate std;
 mod dlqti;
 mod layout;
 mod lqg;
+mod lqi;
 mod real;
 mod state_feedback;
 
 pub use dlqti::Dlqti;
 pub use lqg::{BadBlock, Lqg};
+pub use lqi::Lqi;
 pub use real::Real;
 pub use state_feedback::StateFeedback;
 

@@ -14,4 +14,16 @@ fn main() {
             r.timing.reps
         );
     }
+    println!("dare (robust, rho(A) = 1.05, Q = R = I): n, m, median ms, min ms, reps, residual");
+    for r in tiller::bench::bench_dare(2.0) {
+        println!(
+            "{:>5} {:>4} {:>10.4} {:>10.4} {:>6} {:>10.2e}",
+            r.n,
+            r.m,
+            r.timing.median_s * 1e3,
+            r.timing.min_s * 1e3,
+            r.timing.reps,
+            r.rel_residual
+        );
+    }
 }

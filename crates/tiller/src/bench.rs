@@ -86,3 +86,63 @@ pub fn bench_c2d(budget_s: f64) -> Vec<C2dRow> {
         })
         .collect()
 }
+
+/// The dare workload: A = randn(n, n) scaled to spectral radius 1.05, B = randn(n, m) with
+/// m = ⌈n/4⌉, Q = I, R = I, from seed 2 (row-major fill). The same definition as the
+/// Octave/slycot figures in issue 3 (random instances, not the same numbers).
+pub fn dare_workload(n: usize) -> crate::riccati::Problem {
+    let m = n.div_ceil(4);
+    let mut r = Rng::new(2);
+    let a0 = r.randn(n, n);
+    let rho = crate::linalg::eigenvalues(a0.as_ref())
+        .expect("a random matrix has eigenvalues")
+        .iter()
+        .fold(0.0f64, |acc, z| acc.max(z.norm()));
+    let a = crate::linalg::scale(1.05 / rho, a0.as_ref());
+    let b = r.randn(n, m);
+    crate::riccati::Problem::new(
+        a.as_ref(),
+        b.as_ref(),
+        faer::Mat::<f64>::identity(n, n).as_ref(),
+        faer::Mat::<f64>::identity(m, m).as_ref(),
+    )
+}
+
+/// One row of the dare benchmark.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DareRow {
+    /// States.
+    pub n: usize,
+    /// Inputs.
+    pub m: usize,
+    /// Timing of the robust DARE (solve, Newton step and verification included).
+    pub timing: Timing,
+    /// Relative residual of the solution.
+    pub rel_residual: f64,
+}
+
+/// Times the robust DARE at n = 4, 16, 64, 256.
+pub fn bench_dare(budget_s: f64) -> Vec<DareRow> {
+    [4usize, 16, 64, 256]
+        .iter()
+        .map(|&n| {
+            let p = dare_workload(n);
+            let o = crate::riccati::Options::default();
+            let sol = crate::riccati::dare_with(&p, &o).expect("the workload is stabilisable");
+            let timing = time(
+                || {
+                    let s = crate::riccati::dare_with(&p, &o).expect("the workload solves");
+                    std::hint::black_box(s);
+                },
+                budget_s,
+                100_000,
+            );
+            DareRow {
+                n,
+                m: p.b.ncols(),
+                timing,
+                rel_residual: sol.report.rel_residual,
+            }
+        })
+        .collect()
+}

@@ -3,7 +3,7 @@
 //! 5e-4 absolute on small entries (four printed decimals), 0.05 absolute on the DLQT-I P̃
 //! printed with one decimal.
 
-use tiller::design::{dlqe, dlqr, dlqt_i, lqg_velocity};
+use tiller::design::{dlqe, dlqr, dlqt_i, lqg_velocity, lqi};
 use tiller::discretize::{c2d, Method as Disc};
 use tiller::linalg::{diag, from_rows};
 use tiller::lti::{Domain, StateSpace};
@@ -356,4 +356,44 @@ fn helicopter_runtime_reaches_the_reference() {
         (u[0] - uss[(0, 0)]).abs() < 1e-9 && (u[1] - uss[(1, 0)]).abs() < 1e-9,
         "{u:?} vs {uss:?}"
     );
+}
+
+#[test]
+fn lqi_matches_matlab_form_and_removes_the_offset() {
+    // The bench's ZOH model at 0.01 s, y = 0.001699/(z − 0.99733): MATLAB's lqi augments
+    // x_i(k+1) = x_i(k) + Ts (r − y). Build that by hand and compare with dlqr.
+    let ts = 0.01;
+    let sys = StateSpace::new(
+        m(&[&[0.99733]]),
+        m(&[&[1.0]]),
+        m(&[&[0.001699]]),
+        m(&[&[0.0]]),
+        Domain::Discrete(ts),
+    )
+    .unwrap();
+    let q = diag(&[1.0, 1e6]);
+    let r = diag(&[0.1]);
+    let d = lqi(&sys, q.as_ref(), r.as_ref()).unwrap();
+    let aa = m(&[&[0.99733, 0.0], &[-ts * 0.001699, 1.0]]);
+    let ba = m(&[&[1.0], &[0.0]]);
+    let want = dlqr(aa.as_ref(), ba.as_ref(), q.as_ref(), r.as_ref()).unwrap();
+    assert!(rel_diff(d.k.as_ref(), want.k.as_ref()) < 1e-12);
+    assert!(
+        d.k[(0, 1)] < 0.0,
+        "K_i < 0: more accumulated error, more control"
+    );
+    // The runtime on the plant: y reaches r = 2 with no steady-state error.
+    let mut rt = d.runtime(None).unwrap();
+    assert!(d.runtime(Some(0.02)).is_err());
+    use tiller_core::Controller;
+    // Enough samples for the slowest closed-loop mode to decay by 1e-13.
+    let slowest = d.poles.iter().map(|z| z.norm()).fold(0.0f64, f64::max);
+    assert!(slowest < 1.0);
+    let steps = (-13.0 * 10f64.ln() / slowest.ln()).ceil() as usize;
+    let (mut x, mut u) = (0.0, [0.0]);
+    for _ in 0..steps {
+        rt.step(&[x], &[2.0], &mut u);
+        x = 0.99733 * x + u[0];
+    }
+    assert!((0.001699 * x - 2.0).abs() < 1e-9, "y = {}", 0.001699 * x);
 }

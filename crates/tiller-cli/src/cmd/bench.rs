@@ -7,7 +7,7 @@ use serde_json::{json, Map, Value};
 use std::fmt::Write;
 
 /// Workload names, in run order.
-pub const WORKLOADS: &[&str] = &["c2d"];
+pub const WORKLOADS: &[&str] = &["c2d", "dare"];
 
 /// Runs every workload, or only `only`.
 pub fn run(only: Option<&str>, budget: f64) -> Result<Output, CliError> {
@@ -51,6 +51,33 @@ pub fn run(only: Option<&str>, budget: f64) -> Result<Output, CliError> {
             arr.push(json!({"n": r.n, "m": r.m, "median_s": out::num(r.timing.median_s), "min_s": out::num(r.timing.min_s), "reps": r.timing.reps}));
         }
         json.insert("c2d".into(), Value::Array(arr));
+    }
+    if only.is_none_or(|o| o == "dare") {
+        let rows = tiller::bench::bench_dare(budget);
+        let _ = writeln!(
+            t,
+            "dare (robust; A = randn scaled to spectral radius 1.05, B = randn(n, ceil(n/4)), Q = R = I, seed 2)"
+        );
+        let _ = writeln!(
+            t,
+            "{:>6} {:>4} {:>14} {:>14} {:>7} {:>12}",
+            "n", "m", "median (ms)", "min (ms)", "reps", "residual"
+        );
+        let mut arr = Vec::new();
+        for r in rows {
+            let _ = writeln!(
+                t,
+                "{:>6} {:>4} {:>14.4} {:>14.4} {:>7} {:>12.2e}",
+                r.n,
+                r.m,
+                r.timing.median_s * 1e3,
+                r.timing.min_s * 1e3,
+                r.timing.reps,
+                r.rel_residual
+            );
+            arr.push(json!({"n": r.n, "m": r.m, "median_s": out::num(r.timing.median_s), "min_s": out::num(r.timing.min_s), "reps": r.timing.reps, "rel_residual": out::num(r.rel_residual)}));
+        }
+        json.insert("dare".into(), Value::Array(arr));
     }
     Ok(Output {
         json: Value::Object(json),

@@ -4,6 +4,8 @@
 pub mod analyze;
 pub mod bench;
 pub mod convert;
+pub mod design;
+pub mod riccati;
 
 use serde_json::Value;
 

@@ -108,6 +108,46 @@ pub struct Lqi {
     pub poles: Vec<c64>,
     /// Solver report.
     pub report: Report,
+    /// C and D of the plant and its sample time, kept for the runtime.
+    c: Mat<f64>,
+    d: Mat<f64>,
+    ts: Option<f64>,
+}
+
+impl Lqi {
+    /// The design as the tiller-core runtime. A discrete design integrates with its own
+    /// sample time (MATLAB's form) and `h` must be `None` or equal to it; a continuous
+    /// design needs the rate the controller runs at, `h`, and integrates by forward Euler.
+    pub fn runtime(&self, h: Option<f64>) -> Result<tiller_core::Lqi<f64, Vec<f64>>> {
+        let (m, n, p) = (self.k.nrows(), self.c.ncols(), self.c.nrows());
+        let h = match (self.ts, h) {
+            (Some(ts), None) => ts,
+            (Some(ts), Some(h)) if h == ts => ts,
+            (Some(ts), Some(h)) => {
+                return Err(RiccatiError::Unsupported(format!(
+                    "the design is discrete with Ts = {ts}; the runtime cannot run it at h = {h}"
+                )))
+            }
+            (None, Some(h)) if h > 0.0 && h.is_finite() => h,
+            (None, _) => {
+                return Err(RiccatiError::Unsupported(
+                    "a continuous LQI design needs the controller's sample time h > 0".into(),
+                ))
+            }
+        };
+        let len = tiller_core::Lqi::<f64, Vec<f64>>::storage_len(n, m, p);
+        let mut rt =
+            tiller_core::Lqi::new(n, m, p, vec![0.0; len]).expect("buffer sized by storage_len");
+        rt.load(
+            &row_major(cols(self.k.as_ref(), 0, n).as_ref()),
+            &row_major(cols(self.k.as_ref(), n, p).as_ref()),
+            &row_major(self.c.as_ref()),
+            &row_major(self.d.as_ref()),
+            h,
+        )
+        .expect("blocks sized by the design");
+        Ok(rt)
+    }
 }
 
 /// LQI for a continuous or discrete model: Q is (n + p)×(n + p), R is m×m.
@@ -137,5 +177,8 @@ pub fn lqi(sys: &StateSpace, q: MatRef<f64>, r: MatRef<f64>) -> Result<Lqi> {
         p: s.x,
         poles: s.poles,
         report: s.report,
+        c: sys.c().to_owned(),
+        d: sys.d().to_owned(),
+        ts: sys.ts(),
     })
 }

@@ -15,8 +15,11 @@ use crate::lti::fmt_complex;
 use faer::linalg::solvers::Solve;
 use faer::{Mat, MatRef};
 
-/// Margin: eigenvalues within this relative distance of the boundary count as on it.
-const BOUNDARY_TOL: f64 = 1e-10;
+/// Margin: eigenvalues within this distance of the boundary, relative to the largest
+/// eigenvalue modulus (the scale of their roundoff), count as on it. Tight on purpose:
+/// ill-conditioned boundary eigenvalues that escape it are caught by the stable count and
+/// by the verification of X.
+const BOUNDARY_TOL: f64 = 1e3 * f64::EPSILON;
 
 /// The symplectic matrix Z of Laub's DARE method; an error when A is singular.
 pub(super) fn symplectic(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>) -> Result<Mat<f64>> {
@@ -100,15 +103,20 @@ pub(super) fn dare_schur(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>) -> Result<Mat
     .map(|r| r.0)
 }
 
-/// X of the CARE with S = 0, E = I by the Hamiltonian Schur method.
-pub(super) fn care_schur(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>) -> Result<Mat<f64>> {
-    let n = a.nrows();
-    let h = linalg::block2(
+/// H = [[A, −G], [−Q, −Aᵀ]].
+fn hamiltonian(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>) -> Mat<f64> {
+    linalg::block2(
         a.as_ref(),
         (-g).as_ref(),
         (-q).as_ref(),
         (-a.transpose().to_owned()).as_ref(),
-    );
+    )
+}
+
+/// X of the CARE with S = 0, E = I by the Hamiltonian Schur method.
+pub(super) fn care_schur(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>) -> Result<Mat<f64>> {
+    let n = a.nrows();
+    let h = hamiltonian(a, g, q);
     stable_subspace_x(
         h.as_ref(),
         n,
@@ -120,7 +128,7 @@ pub(super) fn care_schur(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>) -> Result<Mat
     .map(|r| r.0)
 }
 
-/// The intermediate matrices of Laub's DARE method, for teaching and reports (the USV
+/// The intermediate matrices of Laub's method, for teaching and reports (the USV
 /// thesis's appendix A). Schur vectors are unique only up to a unitary change of basis
 /// inside the invariant subspace, so `u11`, `u21` are given in one real orthonormal basis
 /// of the stable subspace (from the SVD of [Re U_s, Im U_s]); X = U₂₁U₁₁⁻¹ does not depend
@@ -129,7 +137,7 @@ pub(super) fn care_schur(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>) -> Result<Mat
 pub struct LaubSteps {
     /// G = B R⁻¹ Bᵀ.
     pub g: Mat<f64>,
-    /// The symplectic matrix Z.
+    /// The symplectic matrix Z (DARE) or the Hamiltonian matrix H (CARE).
     pub z: Mat<f64>,
     /// Eigenvalues of Z in the order of the unordered Schur form.
     pub eigenvalues: Vec<c64>,
@@ -147,25 +155,68 @@ pub struct LaubSteps {
 }
 
 /// Laub's method step by step for the DARE (S = 0, E = I, A invertible, R > 0).
+///
+/// ```
+/// use tiller::linalg::diag;
+/// use tiller::riccati::laub_dare_steps;
+/// let one = diag(&[1.0]);
+/// let s = laub_dare_steps(diag(&[2.0]).as_ref(), one.as_ref(), one.as_ref(), one.as_ref()).unwrap();
+/// assert!((s.x[(0, 0)] - (2.0 + 5f64.sqrt())).abs() < 1e-12);
+/// assert!(s.ordered[0].norm() < 1.0); // the stable eigenvalue comes first
+/// ```
 pub fn laub_dare_steps(
     a: MatRef<f64>,
     b: MatRef<f64>,
     q: MatRef<f64>,
     r: MatRef<f64>,
 ) -> Result<LaubSteps> {
+    steps(a, b, q, r, true)
+}
+
+/// The Hamiltonian Schur method step by step for the CARE (S = 0, E = I, R > 0).
+pub fn laub_care_steps(
+    a: MatRef<f64>,
+    b: MatRef<f64>,
+    q: MatRef<f64>,
+    r: MatRef<f64>,
+) -> Result<LaubSteps> {
+    steps(a, b, q, r, false)
+}
+
+fn steps(
+    a: MatRef<f64>,
+    b: MatRef<f64>,
+    q: MatRef<f64>,
+    r: MatRef<f64>,
+    discrete: bool,
+) -> Result<LaubSteps> {
     let p = super::Problem::new(a, b, q, r);
     let (p, warnings) = super::validate(&p, &super::Options::default())?;
     let red = super::reduce(&p, warnings)?;
     let n = a.nrows();
-    let z = symplectic(&red.a, &red.g, &red.q)?;
-    let (x, sch, original) = stable_subspace_x(
-        z.as_ref(),
-        n,
-        |v| v.norm() < 1.0,
-        |v| (v.norm() - 1.0).abs(),
-        "symplectic matrix",
-        "unit circle",
-    )?;
+    let (z, (x, sch, original)) = if discrete {
+        let z = symplectic(&red.a, &red.g, &red.q)?;
+        let r = stable_subspace_x(
+            z.as_ref(),
+            n,
+            |v| v.norm() < 1.0,
+            |v| (v.norm() - 1.0).abs(),
+            "symplectic matrix",
+            "unit circle",
+        )?;
+        (z, r)
+    } else {
+        let h = hamiltonian(&red.a, &red.g, &red.q);
+        let r = stable_subspace_x(
+            h.as_ref(),
+            n,
+            |v| v.re < 0.0,
+            |v| v.re.abs(),
+            "Hamiltonian matrix",
+            "imaginary axis",
+        )?;
+        (h, r)
+    };
     // Real orthonormal basis of span(U_s): left singular vectors of [Re U_s, Im U_s].
     let us = sch.u.submatrix(0, 0, 2 * n, n);
     let stacked = Mat::from_fn(2 * n, 2 * n, |i, j| {

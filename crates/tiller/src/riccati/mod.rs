@@ -23,13 +23,14 @@
 mod laub;
 mod sda;
 
-pub use laub::{laub_dare_steps, LaubSteps};
+pub use laub::{laub_care_steps, laub_dare_steps, LaubSteps};
 
 use crate::analysis::uncontrollable_unstable_mode;
 use crate::c64;
 use crate::error::RiccatiError;
 use crate::linalg::{self, norm_fro, Lu};
 use crate::lti::{fmt_complex, Domain};
+use faer::linalg::solvers::Solve;
 use faer::{Mat, MatRef};
 
 /// Result alias for the Riccati solvers.
@@ -257,7 +258,12 @@ fn validate(p: &Problem, o: &Options) -> Result<(Problem, Vec<String>)> {
 
 fn reduce(p: &Problem, warnings: Vec<String>) -> Result<Reduced> {
     let m = p.b.ncols();
-    let rinv = linalg::inv(p.r.as_ref(), "R").map_err(RiccatiError::Model)?;
+    // R is symmetric positive definite (checked in validate): invert it by Cholesky.
+    let rinv =
+        p.r.llt(faer::Side::Lower)
+            .map_err(|_| RiccatiError::RNotPositiveDefinite)?
+            .solve(Mat::<f64>::identity(m, m).as_ref());
+    let rinv = sym(rinv.as_ref());
     let (mut a, mut q) = (p.a.clone(), p.q.clone());
     if let Some(s) = &p.s {
         // A − B R⁻¹ Sᵀ and Q − S R⁻¹ Sᵀ: the cross term disappears.
@@ -294,7 +300,11 @@ fn reduce(p: &Problem, warnings: Vec<String>) -> Result<Reduced> {
 }
 
 /// The DARE residual of the original problem and the size of its terms.
-fn dare_residual(p: &Problem, x: &Mat<f64>) -> Result<(Mat<f64>, f64, Mat<f64>, f64)> {
+/// The symmetrised residual, its relative size, K and the matrix inverted in K.
+type Residual = (Mat<f64>, f64, Mat<f64>, Mat<f64>);
+
+/// The DARE residual and gain of X.
+fn dare_residual(p: &Problem, x: &Mat<f64>) -> Result<Residual> {
     let (a, b) = (&p.a, &p.b);
     let xa = x * a;
     let atxa = a.transpose() * &xa;
@@ -307,8 +317,9 @@ fn dare_residual(p: &Problem, x: &Mat<f64>) -> Result<(Mat<f64>, f64, Mat<f64>, 
         bxa += s.transpose();
     }
     let rbxb = &p.r + b.transpose() * x * b;
-    let lu = Lu::new(rbxb.as_ref(), "R + B'XB").map_err(RiccatiError::Model)?;
-    let k = lu.solve(bxa.as_ref());
+    // R > 0 and X ≥ 0 make R + BᵀXB positive definite; a singular one shows up as a
+    // non-finite K, caught by the caller's checks.
+    let k = rbxb.partial_piv_lu().solve(bxa.as_ref());
     let quad = bxa.transpose() * &k;
     let res = &atxa - &exe - &quad + &p.q;
     let scale = norm_fro(atxa.as_ref())
@@ -319,12 +330,12 @@ fn dare_residual(p: &Problem, x: &Mat<f64>) -> Result<(Mat<f64>, f64, Mat<f64>, 
         sym(res.as_ref()),
         norm_fro(res.as_ref()) / scale.max(f64::MIN_POSITIVE),
         k,
-        lu.rcond(),
+        rbxb,
     ))
 }
 
 /// The CARE residual of the original problem.
-fn care_residual(p: &Problem, x: &Mat<f64>) -> Result<(Mat<f64>, f64, Mat<f64>, f64)> {
+fn care_residual(p: &Problem, x: &Mat<f64>) -> Result<Residual> {
     let xe = match &p.e {
         None => x.clone(),
         Some(e) => x * e,
@@ -334,8 +345,7 @@ fn care_residual(p: &Problem, x: &Mat<f64>) -> Result<(Mat<f64>, f64, Mat<f64>, 
     if let Some(s) = &p.s {
         bxe += s.transpose();
     }
-    let lu = Lu::new(p.r.as_ref(), "R").map_err(RiccatiError::Model)?;
-    let k = lu.solve(bxe.as_ref());
+    let k = p.r.partial_piv_lu().solve(bxe.as_ref());
     let quad = bxe.transpose() * &k;
     let res = &atxe + atxe.transpose() - &quad + &p.q;
     let scale = 2.0 * norm_fro(atxe.as_ref()) + norm_fro(quad.as_ref()) + norm_fro(p.q.as_ref());
@@ -343,9 +353,15 @@ fn care_residual(p: &Problem, x: &Mat<f64>) -> Result<(Mat<f64>, f64, Mat<f64>, 
         sym(res.as_ref()),
         norm_fro(res.as_ref()) / scale.max(f64::MIN_POSITIVE),
         k,
-        lu.rcond(),
+        p.r.clone(),
     ))
 }
+
+/// Relative residual above which the robust method tries a Newton step.
+const NEWTON_FROM: f64 = 64.0 * f64::EPSILON;
+
+/// Most Newton refinement steps after the robust solver.
+const MAX_NEWTON: usize = 3;
 
 /// Largest acceptable relative residual of a returned solution.
 pub const MAX_REL_RESIDUAL: f64 = 1e-8;
@@ -414,19 +430,34 @@ fn finish(
         Kind::Dare => dare_residual(p, x),
         Kind::Care => care_residual(p, x),
     };
-    let (mut res, mut rel, mut k, mut rcond) = resid(&x)?;
+    let (mut res, mut rel, mut k, mut kden) = resid(&x)?;
     let mut refined = false;
-    if method == Method::Robust && rel > 0.0 {
-        if let Some(dx) = newton_step(p, &k, &res, kind) {
-            let x1 = sym((&x + &dx).as_ref());
-            if let Ok((res1, rel1, k1, rc1)) = resid(&x1) {
-                if rel1 < rel {
-                    (x, res, rel, k, rcond, refined) = (x1, res1, rel1, k1, rc1, true);
-                }
+    // Newton steps while they lower the residual (one usually suffices; a poorly
+    // conditioned X may take a second or third). A residual already at roundoff level
+    // cannot be improved: skip the step.
+    let mut steps = 0;
+    while method == Method::Robust && rel > NEWTON_FROM && steps < MAX_NEWTON {
+        steps += 1;
+        let Some(dx) = newton_step(p, &k, &res, kind) else {
+            break;
+        };
+        let x1 = sym((&x + &dx).as_ref());
+        match resid(&x1) {
+            Ok((res1, rel1, k1, rc1)) if rel1 < rel => {
+                (x, res, rel, k, kden, refined) = (x1, res1, rel1, k1, rc1, true);
             }
+            _ => break,
         }
     }
     let _ = res;
+    if !linalg::all_finite(k.as_ref()) {
+        return Err(diagnose(
+            &red,
+            kind,
+            RiccatiError::Singular("the gain is not finite (R + B'XB is singular)".into()),
+        ));
+    }
+    let rcond = linalg::rcond(kden.as_ref());
     let poles = closed_loop(p, &k)?;
     let bad = poles
         .iter()

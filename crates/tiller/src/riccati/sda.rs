@@ -6,45 +6,123 @@
 //!
 //! H_k converges quadratically to the stabilising X when the symplectic pencil has no
 //! eigenvalues on the unit circle; each step costs one LU factorisation and five matrix
-//! products, and A is never inverted.
+//! products, and A is never inverted. All buffers are allocated once: for the small
+//! systems of control practice the iteration would otherwise spend most of its time in
+//! the allocator.
 
-use super::{sym, Result};
+use super::Result;
 use crate::error::RiccatiError;
-use crate::linalg::{self, norm1, Lu};
-use faer::Mat;
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::linalg::lu::partial_pivoting::{factor, solve};
+use faer::{Accum, Mat, MatMut, MatRef, Par};
 
 /// Iteration cap: 2^60 squarings reach |λ|^(2^60) ≈ 0 for any |λ| < 1 − 1e-16.
 const MAX_ITER: usize = 60;
 
+fn norm1(m: &Mat<f64>) -> f64 {
+    (0..m.ncols())
+        .map(|j| m.col(j).iter().map(|x| x.abs()).sum::<f64>())
+        .fold(0.0, f64::max)
+}
+
+/// Below this size plain loops beat the general kernel's dispatch overhead.
+const SMALL: usize = 12;
+
+/// dst = a b (Replace) or dst += a b (Add).
+fn matmul(mut dst: MatMut<f64>, acc: Accum, a: MatRef<f64>, b: MatRef<f64>) {
+    if a.nrows().max(a.ncols()).max(b.ncols()) > SMALL {
+        faer::linalg::matmul::matmul(dst, acc, a, b, 1.0, Par::Seq);
+        return;
+    }
+    for j in 0..b.ncols() {
+        for i in 0..a.nrows() {
+            let mut s = 0.0;
+            for k in 0..a.ncols() {
+                s += a[(i, k)] * b[(k, j)];
+            }
+            match acc {
+                Accum::Replace => dst[(i, j)] = s,
+                Accum::Add => dst[(i, j)] += s,
+            }
+        }
+    }
+}
+
+/// In place (M + Mᵀ)/2.
+fn symmetrize(mut m: MatMut<f64>) {
+    for j in 0..m.ncols() {
+        for i in 0..j {
+            let v = 0.5 * (m[(i, j)] + m[(j, i)]);
+            m[(i, j)] = v;
+            m[(j, i)] = v;
+        }
+    }
+}
+
 /// Returns X and the number of doubling steps.
 pub(super) fn sda_dare(a: &Mat<f64>, g: &Mat<f64>, h: &Mat<f64>) -> Result<(Mat<f64>, usize)> {
     let n = a.nrows();
-    let id = Mat::<f64>::identity(n, n);
+    let par = Par::Seq;
     let (mut ak, mut gk, mut hk) = (a.clone(), g.clone(), h.clone());
+    let mut w = Mat::<f64>::zeros(n, n);
+    let mut y = Mat::<f64>::zeros(n, 2 * n);
+    let mut a_next = Mat::<f64>::zeros(n, n);
+    let mut t = Mat::<f64>::zeros(n, n);
+    let mut dh = Mat::<f64>::zeros(n, n);
+    let mut perm = vec![0usize; n];
+    let mut perm_inv = vec![0usize; n];
+    let mut mem = MemBuffer::new(StackReq::any_of(&[
+        factor::lu_in_place_scratch::<usize, f64>(n, n, par, Default::default()),
+        solve::solve_in_place_scratch::<usize, f64>(n, 2 * n, par),
+    ]));
     for it in 1..=MAX_ITER {
-        let w = &id + &gk * &hk;
-        let lu = Lu::new(w.as_ref(), "I + G_k H_k").map_err(|_| {
-            RiccatiError::NoConvergence(format!(
+        // W = I + G_k H_k, factored in place.
+        matmul(w.as_mut(), Accum::Replace, gk.as_ref(), hk.as_ref());
+        for i in 0..n {
+            w[(i, i)] += 1.0;
+        }
+        let wnorm = norm1(&w);
+        let stack = MemStack::new(&mut mem);
+        let (_, p) = factor::lu_in_place(
+            w.as_mut(),
+            &mut perm,
+            &mut perm_inv,
+            par,
+            stack,
+            Default::default(),
+        );
+        let smallest_pivot = (0..n)
+            .map(|i| w[(i, i)].abs())
+            .fold(f64::INFINITY, f64::min);
+        // A NaN pivot fails this test too.
+        if smallest_pivot.is_nan() || smallest_pivot <= f64::EPSILON * wnorm {
+            return Err(RiccatiError::NoConvergence(format!(
                 "the doubling iteration broke down at step {it} (I + G H singular)"
-            ))
-        })?;
-        let y = lu.solve(linalg::hcat(ak.as_ref(), gk.as_ref()).as_ref());
-        let y1 = y.submatrix(0, 0, n, n);
-        let y2 = y.submatrix(0, n, n, n);
-        let a_next = &ak * y1;
-        let g_next = sym((&gk + &ak * y2 * ak.transpose()).as_ref());
-        let h_next = sym((&hk + ak.transpose() * (&hk * y1)).as_ref());
-        let dh = norm1((&h_next - &hk).as_ref());
-        let hn = norm1(h_next.as_ref());
-        if !(dh.is_finite() && hn.is_finite()) {
+            )));
+        }
+        // Y = W⁻¹ [A_k G_k].
+        y.as_mut().submatrix_mut(0, 0, n, n).copy_from(&ak);
+        y.as_mut().submatrix_mut(0, n, n, n).copy_from(&gk);
+        let stack = MemStack::new(&mut mem);
+        solve::solve_in_place(w.as_ref(), w.as_ref(), p, y.as_mut(), par, stack);
+        let (y1, y2) = y.as_ref().split_at_col(n);
+        // A₊ = A Y₁; G₊ = G + A Y₂ Aᵀ; H₊ = H + Aᵀ (H Y₁).
+        matmul(a_next.as_mut(), Accum::Replace, ak.as_ref(), y1);
+        matmul(t.as_mut(), Accum::Replace, ak.as_ref(), y2);
+        matmul(gk.as_mut(), Accum::Add, t.as_ref(), ak.transpose());
+        symmetrize(gk.as_mut());
+        matmul(t.as_mut(), Accum::Replace, hk.as_ref(), y1);
+        matmul(dh.as_mut(), Accum::Replace, ak.transpose(), t.as_ref());
+        symmetrize(dh.as_mut());
+        hk += &dh;
+        std::mem::swap(&mut ak, &mut a_next);
+        let (d, hn) = (norm1(&dh), norm1(&hk));
+        if !(d.is_finite() && hn.is_finite()) {
             return Err(RiccatiError::NoConvergence(format!(
                 "the doubling iteration diverged at step {it}"
             )));
         }
-        ak = a_next;
-        gk = g_next;
-        hk = h_next;
-        if dh <= 4.0 * f64::EPSILON * hn || hn == 0.0 {
+        if d <= 4.0 * f64::EPSILON * hn || hn == 0.0 {
             return Ok((hk, it));
         }
     }
