@@ -26,4 +26,11 @@ fn main() {
             r.rel_residual
         );
     }
+    let t = tiller::bench::bench_lqg(2.0);
+    println!(
+        "helicopter LQG design: median {:.4} ms, min {:.4} ms, {} reps",
+        t.median_s * 1e3,
+        t.min_s * 1e3,
+        t.reps
+    );
 }

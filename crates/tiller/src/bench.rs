@@ -146,3 +146,20 @@ pub fn bench_dare(budget_s: f64) -> Vec<DareRow> {
         })
         .collect()
 }
+
+/// Times the helicopter case's whole LQG design (DC gain, precompensator, velocity-form
+/// augmentation, DLQR and Kalman DAREs, verification) with the thesis's weights.
+pub fn bench_lqg(budget_s: f64) -> Timing {
+    let h = crate::plants::helicopter();
+    let q = crate::linalg::diag(&[1.0, 1.0, 500.0, 500.0, 500.0, 500.0]);
+    let r = crate::linalg::diag(&[1.0, 1.0]);
+    time(
+        || {
+            let d = crate::design::lqg_velocity(&h.model, q.as_ref(), r.as_ref(), None, r.as_ref())
+                .expect("the case designs");
+            std::hint::black_box(d);
+        },
+        budget_s,
+        100_000,
+    )
+}

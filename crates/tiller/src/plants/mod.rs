@@ -1,5 +1,7 @@
 //! Physical plants of the case studies.
 
 mod fossen3dof;
+mod helicopter;
 
 pub use fossen3dof::Fossen3Dof;
+pub use helicopter::{helicopter, Helicopter};
