@@ -163,3 +163,46 @@ pub fn bench_lqg(budget_s: f64) -> Timing {
         100_000,
     )
 }
+
+/// Times 10⁶ samples of a discrete closed loop: a random stable plant with n = 6, m = 2,
+/// p = 2 (seed 3, spectral radius 0.9) under its velocity-form LQG runtime (Q = I, R = I).
+pub fn bench_closed_loop(budget_s: f64) -> Timing {
+    let (n, m, p) = (6, 2, 2);
+    let mut r = Rng::new(3);
+    let a0 = r.randn(n, n);
+    let rho = crate::linalg::eigenvalues(a0.as_ref())
+        .expect("a random matrix has eigenvalues")
+        .iter()
+        .fold(0.0f64, |acc, z| acc.max(z.norm()));
+    let a = crate::linalg::scale(0.9 / rho, a0.as_ref());
+    let plant = StateSpace::new(
+        a,
+        r.randn(n, m),
+        r.randn(p, n),
+        faer::Mat::zeros(p, m),
+        Domain::Discrete(0.01),
+    )
+    .expect("workload dimensions are consistent");
+    let q = faer::Mat::<f64>::identity(n + p, n + p);
+    let rr = faer::Mat::<f64>::identity(m, m);
+    let d = crate::design::lqg_velocity(&plant, q.as_ref(), rr.as_ref(), None, rr.as_ref())
+        .expect("the workload designs");
+    let refs = crate::sim::Steps::new(vec![(0.0, vec![1.0, -0.5])], p).expect("two references");
+    let mut rt = d.runtime();
+    time(
+        || {
+            let tr = crate::sim::closed_loop(
+                &plant,
+                &mut rt,
+                crate::sim::Feedback::Output,
+                &[0.0; 6],
+                &refs,
+                1_000_000,
+            )
+            .expect("the loop runs");
+            std::hint::black_box(tr);
+        },
+        budget_s,
+        50,
+    )
+}

@@ -27,9 +27,11 @@ pub mod discretize;
 pub mod error;
 pub mod linalg;
 pub mod lti;
+pub mod metrics;
 pub mod plants;
 pub mod riccati;
 pub mod rng;
+pub mod sim;
 
 pub use error::{ModelError, RiccatiError};
 pub use faer::{c64, Mat, MatRef};

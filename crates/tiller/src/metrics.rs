@@ -1,0 +1,265 @@
+//! Response metrics and performance indices (definitions in docs/metrics.md).
+//!
+//! - [`step_info`]: MATLAB `stepinfo` semantics on sampled data — rise time between the
+//!   interpolated crossings of 10 % and 90 % of the step, settling time at the interpolated
+//!   last exit of the band |y − y_f| ≤ 2 % |y_f − y₀|, overshoot and undershoot in percent
+//!   of |y_f − y₀|, peak = max |y| and its sample time.
+//! - [`regulation_settling`]: the first sample time after which |x| stays within an
+//!   absolute band (the USV thesis's regulation settling).
+//! - [`mean_square`], [`variance`]: the helicopter thesis's J = (1/N) Σ e² and σ² with
+//!   divisor N; [`iae`], [`ise`], [`itae`]: time integrals by the trapezoid rule.
+
+/// Options of [`step_info`] (MATLAB's defaults).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepInfoOptions {
+    /// Settling band as a fraction of |y_f − y₀| (0.02).
+    pub settling_threshold: f64,
+    /// Rise-time limits as fractions of the step (0.1, 0.9).
+    pub rise_limits: (f64, f64),
+}
+
+impl Default for StepInfoOptions {
+    fn default() -> Self {
+        StepInfoOptions {
+            settling_threshold: 0.02,
+            rise_limits: (0.1, 0.9),
+        }
+    }
+}
+
+/// Step-response characteristics. Times are in the units of `t`; `None` when undefined
+/// (the response never reaches the level, or is still outside the band at the end).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepInfo {
+    /// Time from the first crossing of y₀ + 0.1 Δ to the first crossing of y₀ + 0.9 Δ.
+    pub rise_time: Option<f64>,
+    /// Time after which |y − y_f| stays within the band (from t[0]).
+    pub settling_time: Option<f64>,
+    /// 100 · max(0, (peak in the step direction − y_f)/|Δ|).
+    pub overshoot: f64,
+    /// 100 · max(0, (excursion against the step direction from y₀)/|Δ|).
+    pub undershoot: f64,
+    /// max |y|.
+    pub peak: f64,
+    /// Sample time of the peak.
+    pub peak_time: f64,
+}
+
+/// First time `y` crosses `level` going from `y[0]`'s side, linearly interpolated.
+fn first_crossing(t: &[f64], y: &[f64], level: f64, up: bool) -> Option<f64> {
+    let reached = |v: f64| if up { v >= level } else { v <= level };
+    if reached(y[0]) {
+        return Some(t[0]);
+    }
+    (1..y.len()).find(|&k| reached(y[k])).map(|k| {
+        let (y0, y1) = (y[k - 1], y[k]);
+        t[k - 1] + (t[k] - t[k - 1]) * (level - y0) / (y1 - y0)
+    })
+}
+
+/// Step characteristics of samples `y` at times `t` (same length, at least 2), with
+/// initial value `y0` and final value `yf` (MATLAB's defaults when `None`: y[0] and the
+/// last sample).
+///
+/// ```
+/// use tiller::metrics::{step_info, StepInfoOptions};
+/// let t: Vec<f64> = (0..=1000).map(|k| k as f64 * 0.01).collect();
+/// let y: Vec<f64> = t.iter().map(|&t| 1.0 - (-t).exp()).collect();
+/// let s = step_info(&t, &y, Some(0.0), Some(1.0), &StepInfoOptions::default()).unwrap();
+/// assert!((s.rise_time.unwrap() - 9f64.ln()).abs() < 1e-4);   // ln 0.9/0.1 · τ
+/// assert!((s.settling_time.unwrap() - 50f64.ln()).abs() < 1e-4); // −ln 0.02 · τ
+/// ```
+pub fn step_info(
+    t: &[f64],
+    y: &[f64],
+    y0: Option<f64>,
+    yf: Option<f64>,
+    o: &StepInfoOptions,
+) -> Option<StepInfo> {
+    if t.len() != y.len() || y.len() < 2 {
+        return None;
+    }
+    let y0 = y0.unwrap_or(y[0]);
+    let yf = yf.unwrap_or(y[y.len() - 1]);
+    let delta = yf - y0;
+    let (pk, &peak) = y
+        .iter()
+        .enumerate()
+        .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))?;
+    let peak = peak.abs();
+    let peak_time = t[pk];
+    if delta == 0.0 || !delta.is_finite() {
+        return Some(StepInfo {
+            rise_time: None,
+            settling_time: None,
+            overshoot: 0.0,
+            undershoot: 0.0,
+            peak,
+            peak_time,
+        });
+    }
+    let up = delta > 0.0;
+    let (lo, hi) = o.rise_limits;
+    let rise_time = match (
+        first_crossing(t, y, y0 + lo * delta, up),
+        first_crossing(t, y, y0 + hi * delta, up),
+    ) {
+        (Some(a), Some(b)) => Some(b - a),
+        _ => None,
+    };
+    let band = o.settling_threshold * delta.abs();
+    let err = |k: usize| (y[k] - yf).abs();
+    let settling_time = match (0..y.len()).rev().find(|&k| err(k) > band) {
+        None => Some(t[0]),
+        Some(k) if k + 1 == y.len() => None,
+        Some(k) => {
+            // Interpolate where |y − y_f| comes down to the band between k and k + 1.
+            let (e0, e1) = (err(k), err(k + 1));
+            Some(t[k] + (t[k + 1] - t[k]) * (e0 - band) / (e0 - e1))
+        }
+    };
+    let sgn = delta.signum();
+    let beyond = y.iter().map(|&v| sgn * (v - yf)).fold(0.0f64, f64::max);
+    let against = y.iter().map(|&v| -sgn * (v - y0)).fold(0.0f64, f64::max);
+    Some(StepInfo {
+        rise_time,
+        settling_time,
+        overshoot: 100.0 * beyond / delta.abs(),
+        undershoot: 100.0 * against / delta.abs(),
+        peak,
+        peak_time,
+    })
+}
+
+/// First sample time after which |x| ≤ `band` for the rest of the record; `t[0]` when it
+/// is always inside, `None` when the last sample is still outside.
+pub fn regulation_settling(t: &[f64], x: &[f64], band: f64) -> Option<f64> {
+    match (0..x.len()).rev().find(|&k| x[k].abs() > band) {
+        None => t.first().copied(),
+        Some(k) if k + 1 == x.len() => None,
+        Some(k) => Some(t[k + 1]),
+    }
+}
+
+/// (1/N) Σ e²: the helicopter thesis's J_ISE (of the error) and J_ISU (of the control).
+pub fn mean_square(e: &[f64]) -> f64 {
+    e.iter().map(|v| v * v).sum::<f64>() / e.len() as f64
+}
+
+/// Variance with divisor N.
+pub fn variance(e: &[f64]) -> f64 {
+    let n = e.len() as f64;
+    let mean = e.iter().sum::<f64>() / n;
+    e.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / n
+}
+
+fn trapezoid(t: &[f64], f: impl Fn(usize) -> f64) -> f64 {
+    (1..t.len())
+        .map(|k| 0.5 * (t[k] - t[k - 1]) * (f(k) + f(k - 1)))
+        .sum()
+}
+
+/// ∫ |e| dt (trapezoid).
+pub fn iae(t: &[f64], e: &[f64]) -> f64 {
+    trapezoid(t, |k| e[k].abs())
+}
+
+/// ∫ e² dt (trapezoid).
+pub fn ise(t: &[f64], e: &[f64]) -> f64 {
+    trapezoid(t, |k| e[k] * e[k])
+}
+
+/// ∫ t |e| dt (trapezoid).
+pub fn itae(t: &[f64], e: &[f64]) -> f64 {
+    trapezoid(t, |k| t[k] * e[k].abs())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn step_info_of_a_second_order_response() {
+        // ζ = 0.5, ωn = 1: overshoot 100 exp(−πζ/√(1−ζ²)) = 16.303 %, peak time π/ωd.
+        let (z, w) = (0.5f64, 1.0f64);
+        let wd = w * (1.0 - z * z).sqrt();
+        let f = |t: f64| {
+            1.0 - (-z * w * t).exp() * ((wd * t).cos() + z / (1.0 - z * z).sqrt() * (wd * t).sin())
+        };
+        let t: Vec<f64> = (0..=40000).map(|k| k as f64 * 1e-3).collect();
+        let y: Vec<f64> = t.iter().map(|&t| f(t)).collect();
+        let s = step_info(&t, &y, Some(0.0), Some(1.0), &StepInfoOptions::default()).unwrap();
+        assert!((s.overshoot - 16.3034).abs() < 1e-3, "{}", s.overshoot);
+        assert!((s.peak_time - std::f64::consts::PI / wd).abs() < 1e-3);
+        assert!((s.peak - 1.163034).abs() < 1e-5);
+        assert_eq!(s.undershoot, 0.0);
+        // Independent reference: the exact crossings of the analytic response by bisection
+        // (the first crossing of 0.1 and 0.9; the last exit of the 2 % band).
+        let bisect = |g: &dyn Fn(f64) -> f64, mut a: f64, mut b: f64| {
+            for _ in 0..100 {
+                let c = 0.5 * (a + b);
+                if g(a).signum() == g(c).signum() {
+                    a = c
+                } else {
+                    b = c
+                }
+            }
+            0.5 * (a + b)
+        };
+        let first = |level: f64| {
+            let k = (0..t.len()).find(|&k| y[k] >= level).unwrap();
+            bisect(&|x| f(x) - level, t[k - 1], t[k])
+        };
+        let rise = first(0.9) - first(0.1);
+        let k = (0..t.len())
+            .rev()
+            .find(|&k| (y[k] - 1.0).abs() > 0.02)
+            .unwrap();
+        let settle = bisect(&|x| (f(x) - 1.0).abs() - 0.02, t[k], t[k + 1]);
+        // Linear interpolation on a 1 ms grid: errors of order 1e-7.
+        assert!(
+            (s.rise_time.unwrap() - rise).abs() < 1e-6,
+            "{:?} vs {rise}",
+            s.rise_time
+        );
+        assert!(
+            (s.settling_time.unwrap() - settle).abs() < 1e-6,
+            "{:?} vs {settle}",
+            s.settling_time
+        );
+    }
+
+    #[test]
+    fn undefined_cases_and_indices() {
+        let t = [0.0, 1.0, 2.0];
+        // Still outside the band at the end: no settling time.
+        let s = step_info(
+            &t,
+            &[0.0, 0.5, 1.0],
+            Some(0.0),
+            Some(2.0),
+            &StepInfoOptions::default(),
+        )
+        .unwrap();
+        assert_eq!(s.settling_time, None);
+        assert_eq!(s.rise_time, None);
+        assert!(step_info(&t, &[0.0], None, None, &StepInfoOptions::default()).is_none());
+        // A negative step overshooting downwards.
+        let s = step_info(
+            &t,
+            &[0.0, -1.2, -1.0],
+            None,
+            None,
+            &StepInfoOptions::default(),
+        )
+        .unwrap();
+        assert!((s.overshoot - 20.0).abs() < 1e-12);
+        assert_eq!(regulation_settling(&t, &[2.0, 0.01, 0.0], 0.02), Some(1.0));
+        assert_eq!(regulation_settling(&t, &[2.0, 0.01, 0.5], 0.02), None);
+        assert_eq!(mean_square(&[1.0, -1.0, 2.0]), 2.0);
+        assert!((variance(&[1.0, 2.0, 3.0]) - 2.0 / 3.0).abs() < 1e-15);
+        assert!((iae(&t, &[1.0, -1.0, 1.0]) - 2.0).abs() < 1e-15);
+        assert!((ise(&t, &[1.0, 1.0, 1.0]) - 2.0).abs() < 1e-15);
+        assert!((itae(&t, &[1.0, 1.0, 1.0]) - 2.0).abs() < 1e-15);
+    }
+}
