@@ -167,6 +167,11 @@ impl<'a> Table<'a> {
         }
     }
 
+    /// The document the table belongs to.
+    pub fn doc(&self) -> &'a Doc {
+        self.doc
+    }
+
     /// The dotted key of a child.
     pub fn key(&self, k: &str) -> String {
         if self.prefix.is_empty() {

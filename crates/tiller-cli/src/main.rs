@@ -92,6 +92,15 @@ enum Command {
         /// Experiment or model file with [model] and [design].
         file: PathBuf,
     },
+    /// Close the file's [design] on its (discrete) [model] with the [simulation] scenario:
+    /// indices, step metrics or regulation settling, optional CSV of every signal.
+    Simulate {
+        /// Experiment file with [model], [design] and [simulation].
+        file: PathBuf,
+        /// Write every sample (t, r_*, y_*, u_*, x_*) to this CSV file.
+        #[arg(long)]
+        csv: Option<PathBuf>,
+    },
     /// Run tiller's standard benchmark workloads.
     Bench {
         /// Run only this workload.
@@ -143,6 +152,7 @@ fn run(cli: &Cli) -> Result<Output, CliError> {
             *explain,
         ),
         Command::Design { file } => cmd::design::run(file),
+        Command::Simulate { file, csv } => cmd::simulate::run(file, csv.as_deref()),
         Command::Bench { only, budget } => cmd::bench::run(only.as_deref(), *budget),
     }
 }

@@ -943,3 +943,124 @@ fn design_bad_input() {
     assert_eq!(v["kind"], "lqg");
     assert_eq!(v["k"][0].as_array().unwrap().len(), 3);
 }
+
+#[test]
+fn simulate_case_loops() {
+    golden(
+        "simulate_helicopter",
+        &["simulate", "examples/helicopter_lqg.toml", "--json"],
+    );
+    golden(
+        "simulate_usv_xg0_dlqt",
+        &["simulate", "examples/usv_xg0_dlqt.toml", "--json"],
+    );
+    // The USV DLQT-I step metrics, t = k Ts (the thesis prints settling and peak times one
+    // sample later): rise 3.03 / 4.14 / 0.97 s, overshoot 3.77 / 3.66 / 3.94 %.
+    let v = json_of(&["simulate", "examples/usv_xg0_dlqt.toml", "--json"]);
+    for (i, (rise, over, peak)) in [(3.03, 3.77, 6.2), (4.14, 3.66, 8.5), (0.97, 3.94, 2.0)]
+        .into_iter()
+        .enumerate()
+    {
+        let s = &v["step_info"][i];
+        assert!((s["rise_time"].as_f64().unwrap() - rise).abs() < 0.006);
+        assert!((s["overshoot"].as_f64().unwrap() - over).abs() < 0.006);
+        assert!((s["peak_time"].as_f64().unwrap() - peak).abs() < 1e-9);
+    }
+    assert_eq!(v["n_steps"], 400);
+    assert!(v["regulation"].is_null());
+    // DLQR regulation from x0 = [2, 0.5, 1] (full model): 21.3 / 18.4 s.
+    let r = json_of(&["simulate", "examples/usv_full_dlqr.toml", "--json"]);
+    assert!((r["regulation"][0].as_f64().unwrap() - 21.3).abs() < 1e-9);
+    assert!((r["regulation"][1].as_f64().unwrap() - 18.4).abs() < 1e-9);
+    assert!(r["step_info"].is_null());
+    // Helicopter: N = 3000 and tiller's nominal J_ISE.
+    let h = json_of(&["simulate", "examples/helicopter_lqg.toml", "--json"]);
+    assert_eq!(h["n_steps"], 3000);
+    assert!((h["indices"]["ise"][0].as_f64().unwrap() - 0.0173727).abs() < 1e-6);
+    assert!((h["design"]["ky"][0][0].as_f64().unwrap() - 0.2615).abs() < 5e-4);
+    // The CSV: a header and one row per sample.
+    let csv = std::env::temp_dir().join(format!("tiller-sim-{}.csv", std::process::id()));
+    let r = tiller(&[
+        "simulate",
+        "examples/helicopter_lqg.toml",
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert!(r.stdout.contains("J_ISE"), "{}", r.stdout);
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines[0], "t,r_0,r_1,y_0,y_1,u_0,u_1,x_0,x_1,x_2,x_3");
+    assert_eq!(lines.len(), 3001);
+    assert!(lines[1501].starts_with("75,1.3,0.5,"), "{}", lines[1501]);
+    let _ = std::fs::remove_file(csv);
+}
+
+#[test]
+fn simulate_bad_input() {
+    let head = "[model]\ndomain = \"discrete\"\nts = 0.1\na = [[0.9, 0.1], [0.0, 0.8]]\nb = [[0.0], [1.0]]\nc = [[1.0, 0.0]]\n[design]\nkind = \"dlqt-i\"\nq = [1]\nr = [1]\n";
+    fails("nosim.toml", head, &["simulate"], 2, "simulation: missing");
+    fails(
+        "tfinal.toml",
+        &format!("{head}[simulation]\nt_final = -1\n"),
+        &["simulate"],
+        2,
+        "simulation.t_final: must be positive",
+    );
+    fails(
+        "refs.toml",
+        &format!("{head}[simulation]\nt_final = 1\nreferences = [{{ t = 0, r = [1, 2] }}]\n"),
+        &["simulate"],
+        2,
+        "simulation.references[0].r: has 2 values, the controller takes 1 references",
+    );
+    fails(
+        "noise.toml",
+        &format!("{head}[simulation]\nt_final = 1\nnoise = true\n"),
+        &["simulate"],
+        2,
+        "simulation.noise: noisy simulation is not supported yet",
+    );
+    fails(
+        "seed.toml",
+        &format!("{head}[simulation]\nt_final = 1\nseed = 3\n"),
+        &["simulate"],
+        2,
+        "simulation.seed: not supported yet",
+    );
+    fails(
+        "x0.toml",
+        &format!("{head}[simulation]\nt_final = 1\ninitial_state = [1]\n"),
+        &["simulate"],
+        2,
+        "simulation.initial_state: has 1 values, the model has 2 states",
+    );
+    fails(
+        "typo.toml",
+        &format!("{head}[simulation]\nt_final = 1\nt_finale = 2\n"),
+        &["simulate"],
+        2,
+        "simulation.t_finale: unknown key",
+    );
+    let kal = "[model]\ndomain = \"discrete\"\nts = 0.1\na = [[0.9]]\nb = [[1.0]]\n[design]\nkind = \"kalman\"\nqn = [1]\nrn = [1]\n[simulation]\nt_final = 1\n";
+    fails(
+        "kalman.toml",
+        kal,
+        &["simulate"],
+        2,
+        "a \"kalman\" design is not a controller to simulate",
+    );
+    // A well-formed file runs: the integral action drives y to r = 1.
+    let ok = bad(
+        "sim_ok.toml",
+        &format!("{head}[simulation]\nt_final = 60\nreferences = [{{ t = 0, r = [1] }}]\n"),
+    );
+    let v = json_of(&["simulate", ok.to_str().unwrap(), "--json"]);
+    assert!(
+        v["step_info"][0]["steady_state_error"]
+            .as_f64()
+            .unwrap()
+            .abs()
+            < 1e-6
+    );
+}

@@ -30,7 +30,7 @@ pub use dlqti::Dlqti;
 pub use lqg::{BadBlock, Lqg};
 pub use lqi::Lqi;
 pub use real::Real;
-pub use state_feedback::StateFeedback;
+pub use state_feedback::{StateFeedback, StateFeedbackBuf};
 
 /// A discrete-time controller stepped once per sample.
 pub trait Controller<R: Real> {

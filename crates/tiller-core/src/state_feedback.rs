@@ -76,3 +76,56 @@ mod tests {
         );
     }
 }
+
+/// u = −K x with the gain in a flat row-major buffer of m·n numbers, for sizes known only
+/// at run time (the host simulator; a device uses [`StateFeedback`]).
+///
+/// ```
+/// use tiller_core::{Controller, StateFeedbackBuf};
+/// let mut c = StateFeedbackBuf::new(2, 1, vec![1.0, 2.0]).unwrap();
+/// let mut u = [0.0];
+/// c.step(&[0.5, 0.25], &[], &mut u);
+/// assert_eq!(u, [-1.0]);
+/// ```
+#[derive(Clone, Debug, PartialEq)]
+pub struct StateFeedbackBuf<R: Real, S: AsRef<[R]>> {
+    n: usize,
+    m: usize,
+    k: S,
+    _r: core::marker::PhantomData<R>,
+}
+
+impl<R: Real, S: AsRef<[R]>> StateFeedbackBuf<R, S> {
+    /// n states, m controls, K row-major (m×n); `None` when `k` has the wrong length.
+    pub fn new(n: usize, m: usize, k: S) -> Option<Self> {
+        if k.as_ref().len() != n * m {
+            return None;
+        }
+        Some(StateFeedbackBuf {
+            n,
+            m,
+            k,
+            _r: core::marker::PhantomData,
+        })
+    }
+}
+
+impl<R: Real, S: AsRef<[R]>> Controller<R> for StateFeedbackBuf<R, S> {
+    fn n_measurements(&self) -> usize {
+        self.n
+    }
+    fn n_references(&self) -> usize {
+        0
+    }
+    fn n_controls(&self) -> usize {
+        self.m
+    }
+    fn step(&mut self, x: &[R], _r: &[R], u: &mut [R]) {
+        debug_assert!(x.len() == self.n && u.len() == self.m);
+        let k = self.k.as_ref();
+        for (i, ui) in u.iter_mut().enumerate() {
+            *ui = -crate::layout::dot(&k[i * self.n..(i + 1) * self.n], x);
+        }
+    }
+    fn reset(&mut self) {}
+}

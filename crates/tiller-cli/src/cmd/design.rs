@@ -10,8 +10,11 @@ use serde_json::{json, Map, Value};
 use std::fmt::Write;
 use std::path::Path;
 use tiller::design;
+use tiller::lti::StateSpace;
 use tiller::riccati::{Options, Problem, Report};
+use tiller::sim::Feedback;
 use tiller::{c64, Mat};
+use tiller_core::Controller;
 
 /// Design kinds `kind = ...` accepts.
 pub const KINDS: &[&str] = &["dlqr", "lqr", "kalman", "lqg", "dlqt-i", "lqi"];
@@ -22,16 +25,23 @@ enum Item {
     Poles(&'static str, &'static str, Vec<c64>),
 }
 
-/// A finished design: what it prints.
+/// A finished design: what it prints, and the controller it runs.
 pub struct Designed {
     /// The kind.
     pub kind: &'static str,
     items: Vec<Item>,
     reports: Vec<(&'static str, Report)>,
+    /// The tiller-core runtime and what it measures (none for a Kalman filter alone).
+    pub runtime: Option<(Box<dyn Controller<f64>>, Feedback)>,
+    /// The model the design is for (after any `discretize`).
+    pub model: StateSpace,
+    /// The parsed `[model]`.
+    pub spec: ModelSpec,
 }
 
 impl Designed {
-    fn json(&self) -> Value {
+    /// The design as the JSON object `tiller design` prints.
+    pub fn json(&self) -> Value {
         let mut o = Map::new();
         o.insert("kind".into(), json!(self.kind));
         for it in &self.items {
@@ -54,7 +64,8 @@ impl Designed {
         Value::Object(o)
     }
 
-    fn text(&self, file: &str) -> String {
+    /// The design as the tables `tiller design` prints.
+    pub fn text(&self, file: &str) -> String {
         let mut t = String::new();
         let _ = writeln!(t, "{file}: {} design", self.kind);
         for (k, r) in &self.reports {
@@ -161,6 +172,7 @@ pub fn design_doc(doc: &Doc) -> Result<Designed, CliError> {
                 design::lqr_with(&prob, &o)
             }
             .map_err(rerr)?;
+            let rt = lq.runtime_buf();
             Ok(Designed {
                 kind: if discrete { "dlqr" } else { "lqr" },
                 items: vec![
@@ -169,6 +181,9 @@ pub fn design_doc(doc: &Doc) -> Result<Designed, CliError> {
                     Item::Poles("poles", "closed-loop poles eig(A - BK)", lq.poles),
                 ],
                 reports: vec![("riccati", lq.report)],
+                runtime: Some((Box::new(rt), Feedback::State)),
+                model: sys,
+                spec,
             })
         }
         "kalman" => {
@@ -204,6 +219,9 @@ pub fn design_doc(doc: &Doc) -> Result<Designed, CliError> {
                     Item::Poles("poles", "estimator poles eig(A - LC)", k.poles),
                 ],
                 reports: vec![("riccati", k.report)],
+                runtime: None,
+                model: sys,
+                spec,
             })
         }
         "lqg" => {
@@ -247,6 +265,7 @@ pub fn design_doc(doc: &Doc) -> Result<Designed, CliError> {
                 r_kf.as_ref(),
             )
             .map_err(rerr)?;
+            let rt = d.runtime();
             let kal = d.kalman;
             Ok(Designed {
                 kind: "lqg",
@@ -269,6 +288,9 @@ pub fn design_doc(doc: &Doc) -> Result<Designed, CliError> {
                     ),
                 ],
                 reports: vec![("regulator", d.report), ("estimator", kal.report)],
+                runtime: Some((Box::new(rt), Feedback::Output)),
+                model: sys,
+                spec,
             })
         }
         "dlqt-i" => {
@@ -277,6 +299,7 @@ pub fn design_doc(doc: &Doc) -> Result<Designed, CliError> {
             let q = need("q", p)?;
             let r = need("r", m)?;
             let d = design::dlqt_i(&sys, q.as_ref(), r.as_ref()).map_err(rerr)?;
+            let rt = d.runtime();
             Ok(Designed {
                 kind: "dlqt-i",
                 items: vec![
@@ -295,6 +318,9 @@ pub fn design_doc(doc: &Doc) -> Result<Designed, CliError> {
                     Item::Poles("poles", "closed-loop poles eig(A~ + B~K)", d.poles),
                 ],
                 reports: vec![("riccati", d.report)],
+                runtime: Some((Box::new(rt), Feedback::State)),
+                model: sys,
+                spec,
             })
         }
         "lqi" => {
@@ -302,6 +328,11 @@ pub fn design_doc(doc: &Doc) -> Result<Designed, CliError> {
             let q = need("q", n + p)?;
             let r = need("r", m)?;
             let d = design::lqi(&sys, q.as_ref(), r.as_ref()).map_err(rerr)?;
+            // A continuous LQI runs in the simulator only at a sample time; discrete runs.
+            let rt = d
+                .runtime(None)
+                .ok()
+                .map(|rt| (Box::new(rt) as Box<dyn Controller<f64>>, Feedback::State));
             Ok(Designed {
                 kind: "lqi",
                 items: vec![
@@ -314,6 +345,9 @@ pub fn design_doc(doc: &Doc) -> Result<Designed, CliError> {
                     Item::Poles("poles", "closed-loop poles of the augmented loop", d.poles),
                 ],
                 reports: vec![("riccati", d.report)],
+                runtime: rt,
+                model: sys,
+                spec,
             })
         }
         other => Err(t.err(

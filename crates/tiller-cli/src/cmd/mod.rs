@@ -6,6 +6,7 @@ pub mod bench;
 pub mod convert;
 pub mod design;
 pub mod riccati;
+pub mod simulate;
 
 use serde_json::Value;
 

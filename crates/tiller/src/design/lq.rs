@@ -29,7 +29,17 @@ impl From<riccati::Solution> for Lq {
 }
 
 impl Lq {
-    /// The regulator as a tiller-core runtime (u = −K x) over a host buffer; `None` when
+    /// The regulator as a tiller-core runtime with run-time sizes (the host simulator).
+    pub fn runtime_buf(&self) -> tiller_core::StateFeedbackBuf<f64, Vec<f64>> {
+        tiller_core::StateFeedbackBuf::new(
+            self.k.ncols(),
+            self.k.nrows(),
+            super::row_major(self.k.as_ref()),
+        )
+        .expect("K is m x n")
+    }
+
+    /// The regulator as a fixed-size tiller-core runtime (u = −K x); `None` when
     /// the gain does not have `M` rows and `N` columns.
     pub fn runtime<const N: usize, const M: usize>(
         &self,
