@@ -87,18 +87,23 @@ pub fn bench_c2d(budget_s: f64) -> Vec<C2dRow> {
         .collect()
 }
 
+/// randn(n, n) scaled to spectral radius `rho`.
+fn randn_with_radius(r: &mut Rng, n: usize, rho: f64) -> faer::Mat<f64> {
+    let a0 = r.randn(n, n);
+    let sr = crate::linalg::eigenvalues(a0.as_ref())
+        .expect("a random matrix has eigenvalues")
+        .iter()
+        .fold(0.0f64, |acc, z| acc.max(z.norm()));
+    crate::linalg::scale(rho / sr, a0.as_ref())
+}
+
 /// The dare workload: A = randn(n, n) scaled to spectral radius 1.05, B = randn(n, m) with
 /// m = ⌈n/4⌉, Q = I, R = I, from seed 2 (row-major fill). The same definition as the
 /// Octave/slycot figures in issue 3 (random instances, not the same numbers).
 pub fn dare_workload(n: usize) -> crate::riccati::Problem {
     let m = n.div_ceil(4);
     let mut r = Rng::new(2);
-    let a0 = r.randn(n, n);
-    let rho = crate::linalg::eigenvalues(a0.as_ref())
-        .expect("a random matrix has eigenvalues")
-        .iter()
-        .fold(0.0f64, |acc, z| acc.max(z.norm()));
-    let a = crate::linalg::scale(1.05 / rho, a0.as_ref());
+    let a = randn_with_radius(&mut r, n, 1.05);
     let b = r.randn(n, m);
     crate::riccati::Problem::new(
         a.as_ref(),
@@ -169,12 +174,7 @@ pub fn bench_lqg(budget_s: f64) -> Timing {
 pub fn bench_closed_loop(budget_s: f64) -> Timing {
     let (n, m, p) = (6, 2, 2);
     let mut r = Rng::new(3);
-    let a0 = r.randn(n, n);
-    let rho = crate::linalg::eigenvalues(a0.as_ref())
-        .expect("a random matrix has eigenvalues")
-        .iter()
-        .fold(0.0f64, |acc, z| acc.max(z.norm()));
-    let a = crate::linalg::scale(0.9 / rho, a0.as_ref());
+    let a = randn_with_radius(&mut r, n, 0.9);
     let plant = StateSpace::new(
         a,
         r.randn(n, m),

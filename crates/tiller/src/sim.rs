@@ -156,7 +156,7 @@ pub fn closed_loop(
             "closed_loop: the plant has a direct feedthrough D != 0 (an algebraic loop with the controller); not supported yet".into(),
         ));
     }
-    if nr > 0 && refs.points.iter().any(|(_, r)| r.len() != nr) {
+    if refs.points.iter().any(|(_, r)| r.len() != nr) {
         return Err(ModelError::Unsupported(format!(
             "the references have the wrong length: the controller reads {nr}"
         )));
