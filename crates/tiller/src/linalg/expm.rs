@@ -9,9 +9,9 @@
 //! forming it: every polynomial in that matrix is [[p(A), q(A)B], [0, p(0) I]], so only
 //! n×n products and one n×m product are needed.
 
-use super::{norm1, Lu};
+use super::{gemm, norm1, LuInPlace};
 use crate::error::{ModelError, Result};
-use faer::{Mat, MatRef};
+use faer::{Accum, Mat, MatMut, MatRef};
 
 /// θ_m of Higham (2005), table 2.3: the largest ‖A‖₁ for which r_m needs no scaling.
 const THETA: [(usize, f64); 5] = [
@@ -79,17 +79,8 @@ pub fn expm(a: MatRef<f64>) -> Result<Mat<f64>> {
     if n == 0 {
         return Ok(Mat::zeros(0, 0));
     }
-    let (m, s) = choose(norm1(a));
-    // Scaling by a power of two is exact.
-    let a = super::scale(2f64.powi(-s), a);
-    let (w, v) = pade_parts(a.as_ref(), m);
-    let u = &a * &w;
-    let lu = Lu::new((&v - &u).as_ref(), "the Padé denominator of expm")?;
-    let mut r = lu.solve((&v + &u).as_ref());
-    for _ in 0..s {
-        r = &r * &r;
-    }
-    Ok(r)
+    let (phi, _) = scaled_pade(a, None, 1.0)?;
+    Ok(phi)
 }
 
 /// Φ = e^{AT} and Γ = ∫₀ᵀ e^{Aτ} dτ B: the blocks of exp([[A, B], [0, 0]]·T), computed with
@@ -114,60 +105,196 @@ pub fn expm_zoh(a: MatRef<f64>, b: MatRef<f64>, t: f64) -> Result<(Mat<f64>, Mat
     if n == 0 {
         return Ok((Mat::zeros(0, 0), Mat::zeros(0, m)));
     }
-    let (deg, s) = choose(norm1(a) * t.abs());
-    let h = t * 2f64.powi(-s);
-    let a = super::scale(h, a);
-    let b = super::scale(h, b);
-    // With X = [[A, B], [0, 0]]: U = X W(X) = [[A W, W B], [0, 0]], V = [[V_A, ·], [0, c₀ I]],
-    // so (V − U)⁻¹(V + U) = [[Q⁻¹ P, Q⁻¹ 2 W B], [0, I]] with Q = V_A − A W, P = V_A + A W.
-    let (w, v) = pade_parts(a.as_ref(), deg);
-    let u = &a * &w;
-    let lu = Lu::new((&v - &u).as_ref(), "the Padé denominator of expm")?;
-    let mut phi = lu.solve((&v + &u).as_ref());
-    let mut gamma = lu.solve(super::scale(2.0, (&w * &b).as_ref()).as_ref());
-    // [[Φ, Γ], [0, I]]² = [[Φ², ΦΓ + Γ], [0, I]].
-    for _ in 0..s {
-        gamma = &phi * &gamma + &gamma;
-        phi = &phi * &phi;
-    }
-    Ok((phi, gamma))
+    let (phi, gamma) = scaled_pade(a, Some(b), t)?;
+    Ok((phi, gamma.expect("a B block was given")))
 }
 
-/// W and V of r_m(A) = (V − AW)⁻¹ (V + AW): the odd part of the Padé numerator is A·W(A)
-/// and V(A) is its even part.
-fn pade_parts(a: MatRef<f64>, m: usize) -> (Mat<f64>, Mat<f64>) {
-    let n = a.nrows();
-    let c = pade_coefficients(m);
-    let id = Mat::<f64>::identity(n, n);
-    let a2 = a * a;
-    if m == 13 {
-        let a4 = &a2 * &a2;
-        let a6 = &a4 * &a2;
-        let w = &a6 * lin(&[(c[13], &a6), (c[11], &a4), (c[9], &a2)], n)
-            + lin(&[(c[7], &a6), (c[5], &a4), (c[3], &a2), (c[1], &id)], n);
-        let v = &a6 * lin(&[(c[12], &a6), (c[10], &a4), (c[8], &a2)], n)
-            + lin(&[(c[6], &a6), (c[4], &a4), (c[2], &a2), (c[0], &id)], n);
-        (w, v)
-    } else {
-        // Even powers A^0, A^2, ..., A^(m-1).
-        let mut pows = vec![id, a2];
-        while pows.len() * 2 <= m {
-            let next = &pows[pows.len() - 1] * &pows[1];
-            pows.push(next);
+/// Every buffer of one scaling-and-squaring evaluation for an n×n A and n×m B.
+struct Work {
+    n: usize,
+    m: usize,
+    ah: Mat<f64>,
+    w: Mat<f64>,
+    v: Mat<f64>,
+    t1: Mat<f64>,
+    /// A², A⁴, A⁶, A⁸ (as far as the degree needs).
+    pows: [Mat<f64>; 4],
+    bh: Mat<f64>,
+    g: Mat<f64>,
+    gspare: Mat<f64>,
+    lu: LuInPlace,
+}
+
+impl Work {
+    fn new(n: usize, m: usize) -> Work {
+        let sq = || Mat::<f64>::zeros(n, n);
+        Work {
+            n,
+            m,
+            ah: sq(),
+            w: sq(),
+            v: sq(),
+            t1: sq(),
+            pows: [sq(), sq(), sq(), sq()],
+            bh: Mat::zeros(n, m),
+            g: Mat::zeros(n, m),
+            gspare: Mat::zeros(n, m),
+            lu: LuInPlace::new(n, n.max(m)),
         }
-        let odd: Vec<(f64, &Mat<f64>)> = (0..=m / 2).map(|k| (c[2 * k + 1], &pows[k])).collect();
-        let even: Vec<(f64, &Mat<f64>)> = (0..=m / 2).map(|k| (c[2 * k], &pows[k])).collect();
-        (lin(&odd, n), lin(&even, n))
     }
 }
 
-/// Linear combination Σ c_k M_k.
-fn lin(terms: &[(f64, &Mat<f64>)], n: usize) -> Mat<f64> {
-    let mut out = Mat::<f64>::zeros(n, n);
-    for &(ck, mk) in terms {
-        out += faer::Scale(ck) * mk;
+/// Largest n whose buffers are kept between calls (16 n×n buffers: 2 MiB at n = 128).
+/// Reuse matters for repeated c2d of small and medium models, where allocation, zeroing
+/// and page faults otherwise cost as much as the products; beyond this the products
+/// dominate.
+const CACHE_MAX_N: usize = 128;
+
+thread_local! {
+    static WORK: core::cell::RefCell<Option<Work>> = const { core::cell::RefCell::new(None) };
+}
+
+/// Scaling and squaring on X = [[A, B], [0, 0]]·t (B optional), in buffers reused from the
+/// previous call on this thread when the sizes match.
+///
+/// Every polynomial in X is [[p(A), q(A)B], [0, p(0) I]], so with U = X W(X) and V = V(X),
+/// (V − U)⁻¹(V + U) = [[Q⁻¹ P, Q⁻¹ 2 W B], [0, I]] where Q = V_A − A W, P = V_A + A W; and
+/// [[Φ, Γ], [0, I]]² = [[Φ², ΦΓ + Γ], [0, I]].
+fn scaled_pade(
+    a: MatRef<f64>,
+    b: Option<MatRef<f64>>,
+    t: f64,
+) -> Result<(Mat<f64>, Option<Mat<f64>>)> {
+    let n = a.nrows();
+    let m = b.map_or(0, |b| b.ncols());
+    let mut work = WORK
+        .with(|c| c.borrow_mut().take())
+        .filter(|w| w.n == n && w.m == m)
+        .unwrap_or_else(|| Work::new(n, m));
+    let out = evaluate(&mut work, a, b, t);
+    if n <= CACHE_MAX_N {
+        WORK.with(|c| *c.borrow_mut() = Some(work));
     }
     out
+}
+
+fn evaluate(
+    wk: &mut Work,
+    a: MatRef<f64>,
+    b: Option<MatRef<f64>>,
+    t: f64,
+) -> Result<(Mat<f64>, Option<Mat<f64>>)> {
+    let n = a.nrows();
+    let (deg, s) = choose(norm1(a) * t.abs());
+    // Scaling by a power of two is exact.
+    let h = t * 2f64.powi(-s);
+    scale_into(wk.ah.as_mut(), h, a);
+    pade_parts(&wk.ah, deg, &mut wk.pows, &mut wk.w, &mut wk.v, &mut wk.t1);
+    // t1 = A W; Q = V − A W goes into t1, P = V + A W into v.
+    gemm(
+        wk.t1.as_mut(),
+        Accum::Replace,
+        wk.ah.as_ref(),
+        wk.w.as_ref(),
+    );
+    for j in 0..n {
+        let (q, p) = (wk.t1.col_as_slice_mut(j), wk.v.col_as_slice_mut(j));
+        for (qi, pi) in q.iter_mut().zip(p.iter_mut()) {
+            let au = *qi;
+            *qi = *pi - au;
+            *pi += au;
+        }
+    }
+    // Higham's choice of degree keeps Q well conditioned; a vanishing pivot only arises
+    // from overflow or NaN.
+    let piv = wk.lu.factor(wk.t1.as_mut());
+    if piv.is_nan() || piv <= f64::EPSILON {
+        return Err(ModelError::Singular(format!(
+            "the Padé denominator of expm is singular to working precision (smallest relative pivot {piv:.3e})"
+        )));
+    }
+    wk.lu.solve(wk.t1.as_ref(), wk.v.as_mut());
+    if let Some(b) = b {
+        // Γ₀ = Q⁻¹ 2 W (h B).
+        scale_into(wk.bh.as_mut(), 2.0 * h, b);
+        gemm(wk.g.as_mut(), Accum::Replace, wk.w.as_ref(), wk.bh.as_ref());
+        wk.lu.solve(wk.t1.as_ref(), wk.g.as_mut());
+    }
+    // Φ lives in v; squarings alternate between v and the spare buffer ah.
+    for _ in 0..s {
+        if b.is_some() {
+            wk.gspare.copy_from(&wk.g);
+            gemm(wk.gspare.as_mut(), Accum::Add, wk.v.as_ref(), wk.g.as_ref());
+            std::mem::swap(&mut wk.g, &mut wk.gspare);
+        }
+        gemm(wk.ah.as_mut(), Accum::Replace, wk.v.as_ref(), wk.v.as_ref());
+        std::mem::swap(&mut wk.v, &mut wk.ah);
+    }
+    Ok((wk.v.clone(), b.map(|_| wk.g.clone())))
+}
+
+/// dst = s·a.
+fn scale_into(mut dst: MatMut<f64>, s: f64, a: MatRef<f64>) {
+    for j in 0..a.ncols() {
+        for i in 0..a.nrows() {
+            dst[(i, j)] = s * a[(i, j)];
+        }
+    }
+}
+
+/// W and V of r_m(A) = (V − AW)⁻¹ (V + AW) into `w` and `v` (`pows` receives the even
+/// powers, `t` is scratch): the odd part of the Padé numerator is A·W(A) and V(A) is its
+/// even part.
+fn pade_parts(
+    a: &Mat<f64>,
+    m: usize,
+    pows: &mut [Mat<f64>; 4],
+    w: &mut Mat<f64>,
+    v: &mut Mat<f64>,
+    t: &mut Mat<f64>,
+) {
+    let c = pade_coefficients(m);
+    // Even powers A^2, A^4, ... as far as the degree needs (A^6 for m = 13, A^(m-1) else).
+    let top = if m == 13 { 3 } else { m / 2 };
+    gemm(pows[0].as_mut(), Accum::Replace, a.as_ref(), a.as_ref());
+    for k in 1..top {
+        let (lo, hi) = pows.split_at_mut(k);
+        gemm(
+            hi[0].as_mut(),
+            Accum::Replace,
+            lo[k - 1].as_ref(),
+            lo[0].as_ref(),
+        );
+    }
+    if m == 13 {
+        let (a2, a4, a6) = (&pows[0], &pows[1], &pows[2]);
+        lin(t, &[(c[13], a6), (c[11], a4), (c[9], a2)], 0.0);
+        lin(w, &[(c[7], a6), (c[5], a4), (c[3], a2)], c[1]);
+        gemm(w.as_mut(), Accum::Add, a6.as_ref(), t.as_ref());
+        lin(t, &[(c[12], a6), (c[10], a4), (c[8], a2)], 0.0);
+        lin(v, &[(c[6], a6), (c[4], a4), (c[2], a2)], c[0]);
+        gemm(v.as_mut(), Accum::Add, a6.as_ref(), t.as_ref());
+    } else {
+        let odd: Vec<(f64, &Mat<f64>)> =
+            (1..=m / 2).map(|k| (c[2 * k + 1], &pows[k - 1])).collect();
+        let even: Vec<(f64, &Mat<f64>)> = (1..=m / 2).map(|k| (c[2 * k], &pows[k - 1])).collect();
+        lin(w, &odd, c[1]);
+        lin(v, &even, c[0]);
+    }
+}
+
+/// dst = Σ c_k M_k + d·I, by contiguous columns so that it vectorises.
+fn lin(dst: &mut Mat<f64>, terms: &[(f64, &Mat<f64>)], d: f64) {
+    for j in 0..dst.ncols() {
+        let col = dst.col_as_slice_mut(j);
+        col.fill(0.0);
+        for &(ck, mk) in terms {
+            for (x, y) in col.iter_mut().zip(mk.col_as_slice(j)) {
+                *x += ck * y;
+            }
+        }
+        col[j] += d;
+    }
 }
 
 #[cfg(test)]

@@ -5,6 +5,7 @@ mod expm;
 mod logm;
 mod lyapunov;
 mod schur;
+pub(crate) mod small;
 
 pub use expm::{expm, expm_zoh};
 pub use logm::{logm, sqrtm};
@@ -12,8 +13,88 @@ pub use lyapunov::{dlyap, lyap, sylvester};
 pub use schur::{reorder, schur, schur_c, Schur};
 
 use crate::error::{ModelError, Result};
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::linalg::lu::partial_pivoting::{factor as lu_factor, solve as lu_solve};
 use faer::linalg::solvers::Solve;
-use faer::{c64, Mat, MatRef};
+use faer::reborrow::ReborrowMut;
+use faer::{c64, Accum, Mat, MatMut, MatRef, Par};
+
+/// Below this size plain loops beat the general product kernel's dispatch overhead.
+const SMALL_GEMM: usize = 12;
+
+/// dst = a b (`Accum::Replace`) or dst += a b (`Accum::Add`), sequential; allocation-free.
+pub(crate) fn gemm(mut dst: MatMut<f64>, acc: Accum, a: MatRef<f64>, b: MatRef<f64>) {
+    if a.nrows().max(a.ncols()).max(b.ncols()) > SMALL_GEMM {
+        faer::linalg::matmul::matmul(dst, acc, a, b, 1.0, Par::Seq);
+        return;
+    }
+    for j in 0..b.ncols() {
+        for i in 0..a.nrows() {
+            let mut s = 0.0;
+            for k in 0..a.ncols() {
+                s += a[(i, k)] * b[(k, j)];
+            }
+            match acc {
+                Accum::Replace => dst[(i, j)] = s,
+                Accum::Add => dst[(i, j)] += s,
+            }
+        }
+    }
+}
+
+/// An LU factorisation with partial pivoting computed in place in caller-owned storage,
+/// for loops that factor many matrices of one size without allocating.
+pub(crate) struct LuInPlace {
+    perm: Vec<usize>,
+    perm_inv: Vec<usize>,
+    mem: MemBuffer,
+}
+
+impl LuInPlace {
+    /// Storage for factoring n×n matrices and solving with up to `rhs` columns.
+    pub(crate) fn new(n: usize, rhs: usize) -> Self {
+        LuInPlace {
+            perm: (0..n).collect(),
+            perm_inv: (0..n).collect(),
+            mem: MemBuffer::new(StackReq::any_of(&[
+                lu_factor::lu_in_place_scratch::<usize, f64>(n, n, Par::Seq, Default::default()),
+                lu_solve::solve_in_place_scratch::<usize, f64>(n, rhs.max(1), Par::Seq),
+            ])),
+        }
+    }
+
+    /// Factors `a` in place and returns its smallest |pivot| relative to ‖a‖₁ (0 or NaN
+    /// when a is singular or not finite): a cheap singularity test where a condition
+    /// estimate is not needed.
+    pub(crate) fn factor(&mut self, mut a: MatMut<f64>) -> f64 {
+        let n = a.nrows();
+        let anorm = norm1(a.as_ref());
+        let stack = MemStack::new(&mut self.mem);
+        lu_factor::lu_in_place(
+            a.rb_mut(),
+            &mut self.perm,
+            &mut self.perm_inv,
+            Par::Seq,
+            stack,
+            Default::default(),
+        );
+        let pmin = (0..n)
+            .map(|i| a[(i, i)].abs())
+            .fold(f64::INFINITY, f64::min);
+        if n == 0 {
+            1.0
+        } else {
+            pmin / anorm
+        }
+    }
+
+    /// Overwrites `rhs` with lu⁻¹ rhs, `lu` being the matrix last passed to `factor`.
+    pub(crate) fn solve(&mut self, lu: MatRef<f64>, rhs: MatMut<f64>) {
+        let p = faer::perm::PermRef::new_checked(&self.perm, &self.perm_inv, self.perm.len());
+        let stack = MemStack::new(&mut self.mem);
+        lu_solve::solve_in_place(lu, lu, p, rhs, Par::Seq, stack);
+    }
+}
 
 /// Builds a matrix from rows; every row must have the same length.
 ///

@@ -6,6 +6,7 @@ use crate::error::{ModelError, Result};
 use crate::linalg;
 use faer::linalg::solvers::Solve;
 use faer::{Mat, MatRef};
+use std::sync::Arc;
 
 /// A state-space model  x' = A x + B u,  y = C x + D u  (x' is dx/dt or x(k+1)).
 ///
@@ -31,9 +32,11 @@ pub struct StateSpace {
     c: Mat<f64>,
     d: Mat<f64>,
     domain: Domain,
-    state_names: Vec<String>,
-    input_names: Vec<String>,
-    output_names: Vec<String>,
+    // Shared: discretisation and conversions copy names unchanged, and a 64-state model
+    // would otherwise clone 64 strings per c2d.
+    state_names: Arc<[String]>,
+    input_names: Arc<[String]>,
+    output_names: Arc<[String]>,
 }
 
 fn check_finite(name: &'static str, m: MatRef<f64>) -> Result<()> {
@@ -75,30 +78,37 @@ pub(crate) fn default_names(prefix: &str, k: usize) -> Vec<String> {
     (1..=k).map(|i| format!("{prefix}{i}")).collect()
 }
 
+/// Checks A, B, C, D for consistent shapes and finite entries.
+fn validate(a: &Mat<f64>, b: &Mat<f64>, c: &Mat<f64>, d: &Mat<f64>, domain: Domain) -> Result<()> {
+    domain.validate()?;
+    let n = a.nrows();
+    check_shape("A", a.as_ref(), n, n, "square")?;
+    let m = b.ncols();
+    check_shape("B", b.as_ref(), n, m, "n x m")?;
+    let p = c.nrows();
+    check_shape("C", c.as_ref(), p, n, "p x n")?;
+    check_shape("D", d.as_ref(), p, m, "p x m")?;
+    for (name, mat) in [("A", a), ("B", b), ("C", c), ("D", d)] {
+        check_finite(name, mat.as_ref())?;
+    }
+    Ok(())
+}
+
 impl StateSpace {
     /// A validated model: A is n×n, B n×m, C p×n, D p×m, all finite; a discrete domain
     /// needs a positive finite sample time.
     pub fn new(a: Mat<f64>, b: Mat<f64>, c: Mat<f64>, d: Mat<f64>, domain: Domain) -> Result<Self> {
-        domain.validate()?;
-        let n = a.nrows();
-        check_shape("A", a.as_ref(), n, n, "square")?;
-        let m = b.ncols();
-        check_shape("B", b.as_ref(), n, m, "n x m")?;
-        let p = c.nrows();
-        check_shape("C", c.as_ref(), p, n, "p x n")?;
-        check_shape("D", d.as_ref(), p, m, "p x m")?;
-        for (name, mat) in [("A", &a), ("B", &b), ("C", &c), ("D", &d)] {
-            check_finite(name, mat.as_ref())?;
-        }
+        validate(&a, &b, &c, &d, domain)?;
+        let (n, m, p) = (a.nrows(), b.ncols(), c.nrows());
         Ok(StateSpace {
             a,
             b,
             c,
             d,
             domain,
-            state_names: default_names("x", n),
-            input_names: default_names("u", m),
-            output_names: default_names("y", p),
+            state_names: default_names("x", n).into(),
+            input_names: default_names("u", m).into(),
+            output_names: default_names("y", p).into(),
         })
     }
 
@@ -135,7 +145,7 @@ impl StateSpace {
                         expected: k,
                     });
                 }
-                *slot = names;
+                *slot = names.into();
             }
         }
         Ok(self)
@@ -150,9 +160,9 @@ impl StateSpace {
         debug_assert!(
             states.len() == self.n() && inputs.len() == self.m() && outputs.len() == self.p()
         );
-        self.state_names = states;
-        self.input_names = inputs;
-        self.output_names = outputs;
+        self.state_names = states.into();
+        self.input_names = inputs.into();
+        self.output_names = outputs.into();
     }
 
     /// State matrix A.
@@ -213,13 +223,25 @@ impl StateSpace {
         d: Mat<f64>,
         domain: Domain,
     ) -> Result<Self> {
-        let mut s = StateSpace::new(a, b, c, d, domain)?;
-        if s.n() == self.n() {
-            s.state_names = self.state_names.clone();
-        }
-        s.input_names = self.input_names.clone();
-        s.output_names = self.output_names.clone();
-        Ok(s)
+        validate(&a, &b, &c, &d, domain)?;
+        // Names are kept where the dimension is unchanged.
+        let keep = |old: &Arc<[String]>, prefix: &str, k: usize| -> Arc<[String]> {
+            if old.len() == k {
+                old.clone()
+            } else {
+                default_names(prefix, k).into()
+            }
+        };
+        Ok(StateSpace {
+            state_names: keep(&self.state_names, "x", a.nrows()),
+            input_names: keep(&self.input_names, "u", b.ncols()),
+            output_names: keep(&self.output_names, "y", c.nrows()),
+            a,
+            b,
+            c,
+            d,
+            domain,
+        })
     }
 
     /// Poles: the eigenvalues of A, sorted by real then imaginary part.

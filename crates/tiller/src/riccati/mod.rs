@@ -22,6 +22,7 @@
 
 mod laub;
 mod sda;
+mod small;
 
 pub use laub::{laub_care_steps, laub_dare_steps, LaubSteps};
 
@@ -186,6 +187,17 @@ fn symmetric(
     strict: bool,
     warnings: &mut Vec<String>,
 ) -> Result<Mat<f64>> {
+    check_symmetric(name, m.as_ref(), strict, warnings)?;
+    Ok(sym(m.as_ref()))
+}
+
+/// Errors (strict) or warns when `m` is not symmetric; the caller uses (m + mᵀ)/2.
+fn check_symmetric(
+    name: &'static str,
+    m: MatRef<f64>,
+    strict: bool,
+    warnings: &mut Vec<String>,
+) -> Result<()> {
     let n = m.nrows();
     let mut defect: f64 = 0.0;
     for i in 0..n {
@@ -202,10 +214,9 @@ fn symmetric(
             warnings.push(format!("{name} was not symmetric (largest asymmetry {defect:.3e}); used ({name} + {name}')/2"));
         }
     }
-    Ok(sym(m.as_ref()))
+    Ok(())
 }
 
-/// (M + Mᵀ)/2.
 pub(crate) fn sym(m: MatRef<f64>) -> Mat<f64> {
     Mat::from_fn(m.nrows(), m.ncols(), |i, j| 0.5 * (m[(i, j)] + m[(j, i)]))
 }
@@ -224,7 +235,7 @@ struct Reduced {
     warnings: Vec<String>,
 }
 
-fn validate(p: &Problem, o: &Options) -> Result<(Problem, Vec<String>)> {
+fn check_shapes(p: &Problem) -> Result<()> {
     let n = p.a.nrows();
     shape("A", p.a.as_ref(), n, n)?;
     let m = p.b.ncols();
@@ -237,10 +248,15 @@ fn validate(p: &Problem, o: &Options) -> Result<(Problem, Vec<String>)> {
     if let Some(e) = &p.e {
         shape("E", e.as_ref(), n, n)?;
     }
+    Ok(())
+}
+
+fn validate(p: &Problem, o: &Options) -> Result<(Problem, Vec<String>)> {
+    check_shapes(p)?;
     let mut warnings = Vec::new();
     let q = symmetric("Q", &p.q, o.strict, &mut warnings)?;
     let r = symmetric("R", &p.r, o.strict, &mut warnings)?;
-    if m > 0 && r.llt(faer::Side::Lower).is_err() {
+    if r.nrows() > 0 && r.llt(faer::Side::Lower).is_err() {
         return Err(RiccatiError::RNotPositiveDefinite);
     }
     Ok((
@@ -252,6 +268,32 @@ fn validate(p: &Problem, o: &Options) -> Result<(Problem, Vec<String>)> {
             s: p.s.clone(),
             e: p.e.clone(),
         },
+        warnings,
+    ))
+}
+
+/// The stack-matrix path for small DAREs without S and E; `None` sends the problem to the
+/// general path (too large, or a failure that the general path diagnoses).
+fn dare_small(p: &Problem, o: &Options) -> Result<Option<Solution>> {
+    let (n, m) = (p.a.nrows(), p.b.ncols());
+    if o.method != Method::Robust || p.s.is_some() || p.e.is_some() || !small::fits(n, m) {
+        return Ok(None);
+    }
+    check_shapes(p)?;
+    let mut warnings = Vec::new();
+    check_symmetric("Q", p.q.as_ref(), o.strict, &mut warnings)?;
+    check_symmetric("R", p.r.as_ref(), o.strict, &mut warnings)?;
+    let r = crate::linalg::small::Small::<{ crate::linalg::small::CAP }>::from_mat(p.r.as_ref())
+        .expect("m fits")
+        .sym();
+    if m > 0 && !r.is_positive_definite() {
+        return Err(RiccatiError::RNotPositiveDefinite);
+    }
+    Ok(small::dare(
+        p.a.as_ref(),
+        p.b.as_ref(),
+        p.q.as_ref(),
+        p.r.as_ref(),
         warnings,
     ))
 }
@@ -561,6 +603,14 @@ pub fn dare(a: MatRef<f64>, b: MatRef<f64>, q: MatRef<f64>, r: MatRef<f64>) -> R
 
 /// Solves the DARE of a [`Problem`].
 pub fn dare_with(p: &Problem, o: &Options) -> Result<Solution> {
+    if let Some(sol) = dare_small(p, o)? {
+        return Ok(sol);
+    }
+    dare_general(p, o)
+}
+
+/// The general (heap-matrix) DARE path, for any size, S and E.
+fn dare_general(p: &Problem, o: &Options) -> Result<Solution> {
     let (p, warnings) = validate(p, o)?;
     match o.method {
         Method::Schur => {
@@ -629,4 +679,108 @@ pub fn care_with(p: &Problem, o: &Options) -> Result<Solution> {
     };
     let _ = &red.r;
     finish(&p, red, Kind::Care, o.method, x, 0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::Rng;
+
+    /// The stack path and the general path solve the same equation: same X, K and poles
+    /// on random stabilisable problems of every size the stack path takes.
+    #[test]
+    fn small_path_agrees_with_general_path() {
+        let mut r = Rng::new(11);
+        let o = Options::default();
+        let mut taken = 0;
+        for n in 1..=crate::linalg::small::CAP {
+            for m in 1..=n.min(4) {
+                for _ in 0..10 {
+                    // Spectral radius near 1: well-conditioned equations, so the two
+                    // paths must agree to near roundoff.
+                    let a = crate::linalg::scale(1.0 / (n as f64).sqrt(), r.randn(n, n).as_ref());
+                    let b = r.randn(n, m);
+                    let q = Mat::<f64>::identity(n, n);
+                    let rr = Mat::<f64>::identity(m, m);
+                    let p = Problem::new(a.as_ref(), b.as_ref(), q.as_ref(), rr.as_ref());
+                    let fast = dare_small(&p, &o).unwrap();
+                    let slow = dare_general(&p, &o);
+                    match (fast, slow) {
+                        (Some(f), Ok(s)) => {
+                            taken += 1;
+                            let scale = s.x.norm_max().max(1.0);
+                            assert!(
+                                (&f.x - &s.x).norm_max() <= 1e-9 * scale,
+                                "n={n} m={m}: diff {:e} scale {scale:e} res {:e} {:e} rcond {:e}",
+                                (&f.x - &s.x).norm_max(),
+                                f.report.rel_residual,
+                                s.report.rel_residual,
+                                s.report.rcond
+                            );
+                            assert!((&f.k - &s.k).norm_max() <= 1e-9 * s.k.norm_max().max(1.0));
+                            assert_eq!(f.poles.len(), s.poles.len());
+                            for (x, y) in f.poles.iter().zip(&s.poles) {
+                                assert!((x - y).norm() <= 1e-8, "{x} vs {y}");
+                            }
+                            assert!(f.report.rel_residual <= 1e-12);
+                            assert_eq!(f.report.iterations, s.report.iterations);
+                        }
+                        // Rare random pairs that are nearly unstabilisable may fail the
+                        // stack path's checks; the caller then uses the general path.
+                        (None, _) => {}
+                        (Some(_), Err(e)) => {
+                            panic!("fast path accepted what the general path rejects: {e}")
+                        }
+                    }
+                }
+            }
+        }
+        assert!(taken > 150, "the stack path solved only {taken} problems");
+    }
+
+    #[test]
+    fn small_path_reports_bad_input_like_the_general_path() {
+        let a = Mat::<f64>::identity(2, 2);
+        let b = Mat::<f64>::from_fn(2, 1, |i, _| i as f64);
+        let q = Mat::<f64>::identity(2, 2);
+        // R indefinite.
+        let r = Mat::<f64>::from_fn(1, 1, |_, _| -1.0);
+        let p = Problem::new(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref());
+        assert!(matches!(
+            dare_with(&p, &Options::default()),
+            Err(RiccatiError::RNotPositiveDefinite)
+        ));
+        // An unstabilisable pair: the first state is uncontrollable at λ = 1.5.
+        let a = Mat::<f64>::from_fn(2, 2, |i, j| if i == j { 1.5 } else { 0.0 });
+        let r = Mat::<f64>::identity(1, 1);
+        let p = Problem::new(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref());
+        assert!(matches!(
+            dare_with(&p, &Options::default()),
+            Err(RiccatiError::NotStabilizable { .. })
+        ));
+        // Asymmetric Q under strict.
+        let qa = Mat::<f64>::from_fn(2, 2, |i, j| {
+            if i == 0 && j == 1 {
+                0.5
+            } else if i == j {
+                1.0
+            } else {
+                0.0
+            }
+        });
+        let p = Problem::new(
+            Mat::<f64>::identity(2, 2).as_ref(),
+            b.as_ref(),
+            qa.as_ref(),
+            r.as_ref(),
+        );
+        let strict = Options {
+            strict: true,
+            ..Default::default()
+        };
+        assert!(matches!(
+            dare_with(&p, &strict),
+            Err(RiccatiError::NotSymmetric { .. })
+        ));
+    }
 }

@@ -12,41 +12,11 @@
 
 use super::Result;
 use crate::error::RiccatiError;
-use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
-use faer::linalg::lu::partial_pivoting::{factor, solve};
-use faer::{Accum, Mat, MatMut, MatRef, Par};
+use crate::linalg::{gemm as matmul, norm1, LuInPlace};
+use faer::{Accum, Mat, MatMut};
 
 /// Iteration cap: 2^60 squarings reach |λ|^(2^60) ≈ 0 for any |λ| < 1 − 1e-16.
 const MAX_ITER: usize = 60;
-
-fn norm1(m: &Mat<f64>) -> f64 {
-    (0..m.ncols())
-        .map(|j| m.col(j).iter().map(|x| x.abs()).sum::<f64>())
-        .fold(0.0, f64::max)
-}
-
-/// Below this size plain loops beat the general kernel's dispatch overhead.
-const SMALL: usize = 12;
-
-/// dst = a b (Replace) or dst += a b (Add).
-fn matmul(mut dst: MatMut<f64>, acc: Accum, a: MatRef<f64>, b: MatRef<f64>) {
-    if a.nrows().max(a.ncols()).max(b.ncols()) > SMALL {
-        faer::linalg::matmul::matmul(dst, acc, a, b, 1.0, Par::Seq);
-        return;
-    }
-    for j in 0..b.ncols() {
-        for i in 0..a.nrows() {
-            let mut s = 0.0;
-            for k in 0..a.ncols() {
-                s += a[(i, k)] * b[(k, j)];
-            }
-            match acc {
-                Accum::Replace => dst[(i, j)] = s,
-                Accum::Add => dst[(i, j)] += s,
-            }
-        }
-    }
-}
 
 /// In place (M + Mᵀ)/2.
 fn symmetrize(mut m: MatMut<f64>) {
@@ -62,40 +32,22 @@ fn symmetrize(mut m: MatMut<f64>) {
 /// Returns X and the number of doubling steps.
 pub(super) fn sda_dare(a: &Mat<f64>, g: &Mat<f64>, h: &Mat<f64>) -> Result<(Mat<f64>, usize)> {
     let n = a.nrows();
-    let par = Par::Seq;
     let (mut ak, mut gk, mut hk) = (a.clone(), g.clone(), h.clone());
     let mut w = Mat::<f64>::zeros(n, n);
     let mut y = Mat::<f64>::zeros(n, 2 * n);
     let mut a_next = Mat::<f64>::zeros(n, n);
     let mut t = Mat::<f64>::zeros(n, n);
     let mut dh = Mat::<f64>::zeros(n, n);
-    let mut perm = vec![0usize; n];
-    let mut perm_inv = vec![0usize; n];
-    let mut mem = MemBuffer::new(StackReq::any_of(&[
-        factor::lu_in_place_scratch::<usize, f64>(n, n, par, Default::default()),
-        solve::solve_in_place_scratch::<usize, f64>(n, 2 * n, par),
-    ]));
+    let mut lu = LuInPlace::new(n, 2 * n);
     for it in 1..=MAX_ITER {
         // W = I + G_k H_k, factored in place.
         matmul(w.as_mut(), Accum::Replace, gk.as_ref(), hk.as_ref());
         for i in 0..n {
             w[(i, i)] += 1.0;
         }
-        let wnorm = norm1(&w);
-        let stack = MemStack::new(&mut mem);
-        let (_, p) = factor::lu_in_place(
-            w.as_mut(),
-            &mut perm,
-            &mut perm_inv,
-            par,
-            stack,
-            Default::default(),
-        );
-        let smallest_pivot = (0..n)
-            .map(|i| w[(i, i)].abs())
-            .fold(f64::INFINITY, f64::min);
+        let smallest_pivot = lu.factor(w.as_mut());
         // A NaN pivot fails this test too.
-        if smallest_pivot.is_nan() || smallest_pivot <= f64::EPSILON * wnorm {
+        if smallest_pivot.is_nan() || smallest_pivot <= f64::EPSILON {
             return Err(RiccatiError::NoConvergence(format!(
                 "the doubling iteration broke down at step {it} (I + G H singular)"
             )));
@@ -103,8 +55,7 @@ pub(super) fn sda_dare(a: &Mat<f64>, g: &Mat<f64>, h: &Mat<f64>) -> Result<(Mat<
         // Y = W⁻¹ [A_k G_k].
         y.as_mut().submatrix_mut(0, 0, n, n).copy_from(&ak);
         y.as_mut().submatrix_mut(0, n, n, n).copy_from(&gk);
-        let stack = MemStack::new(&mut mem);
-        solve::solve_in_place(w.as_ref(), w.as_ref(), p, y.as_mut(), par, stack);
+        lu.solve(w.as_ref(), y.as_mut());
         let (y1, y2) = y.as_ref().split_at_col(n);
         // A₊ = A Y₁; G₊ = G + A Y₂ Aᵀ; H₊ = H + Aᵀ (H Y₁).
         matmul(a_next.as_mut(), Accum::Replace, ak.as_ref(), y1);
@@ -116,7 +67,7 @@ pub(super) fn sda_dare(a: &Mat<f64>, g: &Mat<f64>, h: &Mat<f64>) -> Result<(Mat<
         symmetrize(dh.as_mut());
         hk += &dh;
         std::mem::swap(&mut ak, &mut a_next);
-        let (d, hn) = (norm1(&dh), norm1(&hk));
+        let (d, hn) = (norm1(dh.as_ref()), norm1(hk.as_ref()));
         if !(d.is_finite() && hn.is_finite()) {
             return Err(RiccatiError::NoConvergence(format!(
                 "the doubling iteration diverged at step {it}"

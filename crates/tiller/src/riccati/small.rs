@@ -1,0 +1,201 @@
+//! The robust DARE for small systems (n, m ≤ [`CAP`], no S, no E) on stack matrices.
+//!
+//! Same algorithm and the same checks as the general path — structure-preserving doubling,
+//! Newton steps while they lower the residual, residual, symmetry, closed-loop stability —
+//! without a heap allocation until the solution is handed back. Any failure returns
+//! `None` and the caller reruns the general path, which diagnoses the cause (not
+//! stabilisable, not detectable, boundary eigenvalues), so both paths report errors
+//! identically.
+
+use super::{Method, Report, Solution, MAX_NEWTON, MAX_REL_RESIDUAL, NEWTON_FROM};
+use crate::c64;
+use crate::linalg::small::{eigenvalues, Small, SmallLu, CAP};
+use faer::MatRef;
+
+/// Iteration cap of the doubling (as the general path).
+const MAX_ITER: usize = 60;
+
+/// Whether the fast path can take a problem of this size.
+pub(super) fn fits(n: usize, m: usize) -> bool {
+    n <= CAP && m <= CAP
+}
+
+/// X by doubling, with the step count; `None` on breakdown or no convergence.
+fn sda<const C: usize>(a: &Small<C>, g: &Small<C>, h: &Small<C>) -> Option<(Small<C>, usize)> {
+    let n = a.r;
+    let (mut ak, mut gk, mut hk) = (*a, *g, *h);
+    let eye = Small::<C>::eye(n);
+    for it in 1..=MAX_ITER {
+        let w = eye.axpy(1.0, &gk.mul(&hk));
+        let lu = SmallLu::new(&w);
+        if lu.rel_pivot.is_nan() || lu.rel_pivot <= f64::EPSILON {
+            return None;
+        }
+        let y1 = lu.solve(&ak);
+        let y2 = lu.solve(&gk);
+        let a_next = ak.mul(&y1);
+        gk = gk.axpy(1.0, &ak.mul(&y2).mul(&ak.t())).sym();
+        let dh = ak.tmul(&hk.mul(&y1)).sym();
+        hk = hk.axpy(1.0, &dh);
+        ak = a_next;
+        let (d, hn) = (dh.norm1(), hk.norm1());
+        if !(d.is_finite() && hn.is_finite()) {
+            return None;
+        }
+        if d <= 4.0 * f64::EPSILON * hn || hn == 0.0 {
+            return Some((hk, it));
+        }
+    }
+    None
+}
+
+struct Residual<const C: usize> {
+    res: Small<C>,
+    rel: f64,
+    k: Small<C>,
+    kden: Small<C>,
+}
+
+/// The DARE residual AᵀXA − X − AᵀXB(R + BᵀXB)⁻¹BᵀXA + Q relative to its terms, and K.
+fn residual<const C: usize>(
+    a: &Small<C>,
+    b: &Small<C>,
+    q: &Small<C>,
+    r: &Small<C>,
+    x: &Small<C>,
+) -> Residual<C> {
+    let xa = x.mul(a);
+    let atxa = a.tmul(&xa);
+    let bxa = b.tmul(&xa);
+    let kden = r.axpy(1.0, &b.tmul(&x.mul(b)));
+    let k = SmallLu::new(&kden).solve(&bxa);
+    let quad = bxa.tmul(&k);
+    let res = atxa.axpy(-1.0, x).axpy(-1.0, &quad).axpy(1.0, q);
+    let scale = atxa.norm_fro() + x.norm_fro() + quad.norm_fro() + q.norm_fro();
+    Residual {
+        rel: res.norm_fro() / scale.max(f64::MIN_POSITIVE),
+        res: res.sym(),
+        k,
+        kden,
+    }
+}
+
+/// D with Acᵀ D Ac − D + F = 0 by squared Smith iteration.
+fn smith_stein<const C: usize>(ac: &Small<C>, f: &Small<C>) -> Option<Small<C>> {
+    let mut y = *f;
+    let mut p = *ac;
+    for _ in 0..64 {
+        let inc = p.tmul(&y.mul(&p));
+        let ni = inc.norm_max();
+        y = y.axpy(1.0, &inc);
+        if !ni.is_finite() {
+            return None;
+        }
+        if ni <= f64::EPSILON * y.norm_max() {
+            return Some(y.sym());
+        }
+        p = p.mul(&p);
+    }
+    None
+}
+
+/// 1 / (‖M‖₁ ‖M⁻¹‖₁) from the explicit inverse (exact, where the general path estimates).
+fn rcond<const C: usize>(m: &Small<C>) -> f64 {
+    let lu = SmallLu::new(m);
+    let inv = lu.solve(&Small::<C>::eye(m.r));
+    let v = 1.0 / (m.norm1() * inv.norm1());
+    if v.is_finite() {
+        v
+    } else {
+        0.0
+    }
+}
+
+/// The robust DARE on validated, symmetric Q and R (R positive definite), S = 0, E = I;
+/// `None` when anything fails (the general path then decides what to report).
+pub(super) fn dare(
+    a: MatRef<f64>,
+    b: MatRef<f64>,
+    q: MatRef<f64>,
+    r: MatRef<f64>,
+    warnings: Vec<String>,
+) -> Option<Solution> {
+    if a.nrows().max(b.ncols()) <= 4 {
+        dare_in::<4>(a, b, q, r, warnings)
+    } else {
+        dare_in::<CAP>(a, b, q, r, warnings)
+    }
+}
+
+fn dare_in<const C: usize>(
+    a: MatRef<f64>,
+    b: MatRef<f64>,
+    q: MatRef<f64>,
+    r: MatRef<f64>,
+    warnings: Vec<String>,
+) -> Option<Solution> {
+    let (a, b) = (Small::<C>::from_mat(a)?, Small::<C>::from_mat(b)?);
+    let (q, r) = (
+        Small::<C>::from_mat(q)?.sym(),
+        Small::<C>::from_mat(r)?.sym(),
+    );
+    let (n, m) = (a.r, b.c);
+    // G = B R⁻¹ Bᵀ.
+    let rinv = SmallLu::new(&r).solve(&Small::<C>::eye(m)).sym();
+    let g = b.mul(&rinv).mul(&b.t()).sym();
+    let (x, iterations) = sda(&a, &g, &q)?;
+    let x0 = x;
+    let mut x = x.sym();
+    let unsym = {
+        let mut d: f64 = 0.0;
+        for i in 0..n {
+            for j in 0..i {
+                d = d.max((x0.d[i][j] - x0.d[j][i]).abs());
+            }
+        }
+        d / x0.norm_max().max(f64::MIN_POSITIVE)
+    };
+    let mut cur = residual(&a, &b, &q, &r, &x);
+    let mut refined = false;
+    let mut steps = 0;
+    while cur.rel > NEWTON_FROM && steps < MAX_NEWTON {
+        steps += 1;
+        let ac = a.axpy(-1.0, &b.mul(&cur.k));
+        let Some(dx) = smith_stein(&ac, &cur.res) else {
+            break;
+        };
+        let x1 = x.axpy(1.0, &dx).sym();
+        let next = residual(&a, &b, &q, &r, &x1);
+        if next.rel < cur.rel {
+            (x, cur, refined) = (x1, next, true);
+        } else {
+            break;
+        }
+    }
+    if !(cur.k.all_finite() && x.all_finite()) || cur.rel.is_nan() || cur.rel > MAX_REL_RESIDUAL {
+        return None;
+    }
+    let ac = a.axpy(-1.0, &b.mul(&cur.k));
+    let mut ev = [c64::new(0.0, 0.0); C];
+    let count = eigenvalues(&ac, &mut ev)?;
+    if ev[..count]
+        .iter()
+        .any(|z| z.norm().is_nan() || z.norm() >= 1.0)
+    {
+        return None;
+    }
+    Some(Solution {
+        x: x.to_mat(),
+        k: cur.k.to_mat(),
+        poles: ev[..count].to_vec(),
+        report: Report {
+            method: Method::Robust,
+            rel_residual: cur.rel,
+            symmetry: unsym,
+            rcond: rcond(&cur.kden),
+            iterations,
+            refined,
+            warnings,
+        },
+    })
+}
