@@ -43,6 +43,14 @@ impl CliError {
         }
     }
 
+    /// A numerical failure on valid input (exit 1).
+    pub fn numerical(msg: impl fmt::Display) -> Self {
+        CliError {
+            kind: Kind::Numerical,
+            msg: msg.to_string(),
+        }
+    }
+
     /// A library error in the context of `file` and `key`; its class decides the exit status.
     pub fn model(file: &str, key: &str, e: ModelError) -> Self {
         let kind = match e {

@@ -997,6 +997,44 @@ fn simulate_case_loops() {
 }
 
 #[test]
+fn simulate_with_noise_and_monte_carlo() {
+    let base = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/helicopter_lqg.toml"),
+    )
+    .unwrap();
+    let noisy = base.replace(
+        "t_final = 150.0\n",
+        "t_final = 150.0\nnoise = true\nseed = 7\nruns = 6\n",
+    );
+    assert_ne!(noisy, base);
+    let f = bad("heli_noisy.toml", &noisy);
+    let a = json_of(&["simulate", f.to_str().unwrap(), "--json"]);
+    let b = json_of(&["simulate", f.to_str().unwrap(), "--json"]);
+    // Same seed, same numbers (bit for bit: the JSON texts are equal).
+    assert_eq!(a.to_string(), b.to_string());
+    assert_eq!(a["noise"], true);
+    assert_eq!(a["seed"], 7);
+    let mc = &a["monte_carlo"];
+    assert_eq!(mc["runs"], 6);
+    assert_eq!(mc["seeds"], serde_json::json!([7, 12]));
+    let nominal = json_of(&["simulate", "examples/helicopter_lqg.toml", "--json"]);
+    assert!(nominal["monte_carlo"].is_null());
+    for i in 0..2 {
+        let (m, s) = (
+            mc["mean"]["ise"][i].as_f64().unwrap(),
+            mc["std"]["ise"][i].as_f64().unwrap(),
+        );
+        // Noise adds error energy to the nominal loop's; the runs spread.
+        assert!(m > nominal["indices"]["ise"][i].as_f64().unwrap());
+        assert!(s > 0.0 && s < m);
+    }
+    // Another seed, another run.
+    let other = bad("heli_noisy2.toml", &noisy.replace("seed = 7", "seed = 8"));
+    let c = json_of(&["simulate", other.to_str().unwrap(), "--json"]);
+    assert_ne!(a["indices"]["ise"], c["indices"]["ise"]);
+}
+
+#[test]
 fn simulate_bad_input() {
     let head = "[model]\ndomain = \"discrete\"\nts = 0.1\na = [[0.9, 0.1], [0.0, 0.8]]\nb = [[0.0], [1.0]]\nc = [[1.0, 0.0]]\n[design]\nkind = \"dlqt-i\"\nq = [1]\nr = [1]\n";
     fails("nosim.toml", head, &["simulate"], 2, "simulation: missing");
@@ -1019,15 +1057,71 @@ fn simulate_bad_input() {
         &format!("{head}[simulation]\nt_final = 1\nnoise = true\n"),
         &["simulate"],
         2,
-        "simulation.noise: noisy simulation is not supported yet",
+        "model.noise: missing: noise = true needs [model.noise] with w_var and v_var",
     );
     fails(
         "seed.toml",
         &format!("{head}[simulation]\nt_final = 1\nseed = 3\n"),
         &["simulate"],
         2,
-        "simulation.seed: not supported yet",
+        "simulation.seed: has no effect without noise = true",
     );
+    fails(
+        "runs.toml",
+        &format!("{head}[simulation]\nt_final = 1\nruns = 3\n"),
+        &["simulate"],
+        2,
+        "simulation.runs: Monte-Carlo runs need noise = true",
+    );
+    fails(
+        "runs_frac.toml",
+        &format!("{head}[simulation]\nt_final = 1\nnoise = true\nruns = 2.5\n"),
+        &["simulate"],
+        2,
+        "simulation.runs: must be a non-negative integer, got 2.5",
+    );
+    let noisy_head = head.replace(
+        "c = [[1.0, 0.0]]\n",
+        "c = [[1.0, 0.0]]\n[model.noise]\nw_var = [0.1, -0.1]\nv_var = [0.01]\n",
+    );
+    fails(
+        "negvar.toml",
+        &format!("{noisy_head}[simulation]\nt_final = 1\nnoise = true\n"),
+        &["simulate"],
+        2,
+        "model.noise.w_var[1]: a variance must be >= 0, got -0.1",
+    );
+    let wide = head.replace(
+        "c = [[1.0, 0.0]]\n",
+        "c = [[1.0, 0.0]]\n[model.noise]\nw_var = [0.1]\nv_var = [0.01]\n",
+    );
+    fails(
+        "nog.toml",
+        &format!("{wide}[simulation]\nt_final = 1\nnoise = true\n"),
+        &["simulate"],
+        2,
+        "model.noise.w_var: has 1 entries, must have 2 (one per column of g, or per state without g)",
+    );
+    // A state at the edge of the floating-point range overflows in A x: exit 1 naming the
+    // sample, and the CSV keeps the sample before it.
+    let boom = "[model]\ndomain = \"discrete\"\nts = 1\na = [[1.5]]\nb = [[1.0]]\n[design]\nkind = \"dlqr\"\nq = [1]\nr = [1]\n[simulation]\nt_final = 50\ninitial_state = [1.5e308]\n";
+    let bf = bad("boom.toml", boom);
+    let csv = std::env::temp_dir().join(format!("tiller-boom-{}.csv", std::process::id()));
+    let r = tiller(&[
+        "simulate",
+        bf.to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert_eq!(r.code, 1, "{}", r.stderr);
+    assert!(
+        r.stderr.contains("diverged at sample 1 (t = 1)"),
+        "{}",
+        r.stderr
+    );
+    let kept = std::fs::read_to_string(&csv).unwrap();
+    assert_eq!(kept.lines().count(), 2, "{kept}");
+    let _ = std::fs::remove_file(csv);
     fails(
         "x0.toml",
         &format!("{head}[simulation]\nt_final = 1\ninitial_state = [1]\n"),

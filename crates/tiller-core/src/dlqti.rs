@@ -107,8 +107,12 @@ impl<R: Real, S: AsRef<[R]> + AsMut<[R]>> Controller<R> for Dlqti<R, S> {
             }
             u[i] = acc;
         }
-        uprev.copy_from_slice(u);
-        xprev.copy_from_slice(x);
+        for (up, ui) in uprev.iter_mut().zip(u.iter()) {
+            *up = ui.flush_subnormal();
+        }
+        for (xp, xi) in xprev.iter_mut().zip(x) {
+            *xp = xi.flush_subnormal();
+        }
     }
 
     fn reset(&mut self) {

@@ -32,14 +32,30 @@ pub(crate) fn mat_vec_add<R: crate::Real>(m: &[R], rows: usize, cols: usize, x: 
     }
 }
 
-/// Σ a_i b_i.
+/// Σ a_i b_i over the shorter of the two slices, with four partial sums: one running sum
+/// makes every product wait for the previous addition, and that latency, not the
+/// arithmetic, bounds a controller step.
+///
+/// ```
+/// assert_eq!(tiller_core::dot(&[1.0, 2.0, 3.0, 4.0, 5.0], &[1.0; 5]), 15.0);
+/// ```
 #[inline]
-pub(crate) fn dot<R: crate::Real>(a: &[R], b: &[R]) -> R {
-    let mut acc = R::ZERO;
-    for (x, y) in a.iter().zip(b) {
-        acc += *x * *y;
+pub fn dot<R: crate::Real>(a: &[R], b: &[R]) -> R {
+    let k = a.len().min(b.len());
+    let (a, b) = (&a[..k], &b[..k]);
+    let mut s = [R::ZERO; 4];
+    let mut ca = a.chunks_exact(4);
+    let mut cb = b.chunks_exact(4);
+    for (x, y) in (&mut ca).zip(&mut cb) {
+        s[0] += x[0] * y[0];
+        s[1] += x[1] * y[1];
+        s[2] += x[2] * y[2];
+        s[3] += x[3] * y[3];
     }
-    acc
+    for (x, y) in ca.remainder().iter().zip(cb.remainder()) {
+        s[0] += *x * *y;
+    }
+    (s[0] + s[1]) + (s[2] + s[3])
 }
 
 /// Copies f64 values into a block, converting.

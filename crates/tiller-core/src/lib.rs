@@ -27,6 +27,7 @@ mod real;
 mod state_feedback;
 
 pub use dlqti::Dlqti;
+pub use layout::dot;
 pub use lqg::{BadBlock, Lqg};
 pub use lqi::Lqi;
 pub use real::Real;

@@ -162,16 +162,19 @@ impl<R: Real, S: AsRef<[R]> + AsMut<[R]>> Controller<R> for Lqg<R, S> {
         // u = u(k−1) + P_c Δu.
         u.copy_from_slice(uprev);
         mat_vec_add(blk(PC), m, m, du, u);
-        uprev.copy_from_slice(u);
+        for (up, ui) in uprev.iter_mut().zip(u.iter()) {
+            *up = ui.flush_subnormal();
+        }
         // e = y − C_a x̂; x̂ ← A_a x̂ + B_a Δu + L e (from a copy of the old x̂).
         for (i, e) in innov.iter_mut().enumerate() {
             *e = y[i] - dot(&blk(CA)[i * na..(i + 1) * na], xhat);
         }
         old.copy_from_slice(xhat);
         for (i, x) in xhat.iter_mut().enumerate() {
-            *x = dot(&blk(AA)[i * na..(i + 1) * na], old)
+            *x = (dot(&blk(AA)[i * na..(i + 1) * na], old)
                 + dot(&blk(BA)[i * m..(i + 1) * m], du)
-                + dot(&blk(L)[i * p..(i + 1) * p], innov);
+                + dot(&blk(L)[i * p..(i + 1) * p], innov))
+            .flush_subnormal();
         }
     }
 

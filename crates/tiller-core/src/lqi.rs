@@ -121,7 +121,7 @@ impl<R: Real, S: AsRef<[R]> + AsMut<[R]>> Controller<R> for Lqi<R, S> {
         let h = blk(H)[0];
         for (j, (xij, rj)) in xi.iter_mut().zip(r).enumerate() {
             let y = dot(&blk(C)[j * n..(j + 1) * n], x) + dot(&blk(D)[j * m..(j + 1) * m], u);
-            *xij += h * (*rj - y);
+            *xij = (*xij + h * (*rj - y)).flush_subnormal();
         }
     }
 

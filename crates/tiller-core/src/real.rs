@@ -20,10 +20,25 @@ pub trait Real:
     const ZERO: Self;
     /// 1.
     const ONE: Self;
+    /// The smallest positive normal number.
+    const MIN_POSITIVE: Self;
     /// Conversion from f64 (rounding to nearest for f32), used to load designed gains.
     fn from_f64(x: f64) -> Self;
     /// Conversion to f64.
     fn to_f64(self) -> f64;
+    /// Zero for a subnormal value, the value otherwise. Runtimes flush their states with it:
+    /// a state decaying toward zero would otherwise spend thousands of samples in the
+    /// subnormal range, where each operation costs up to 100 times more on common CPUs (and
+    /// in software floating point on microcontrollers), while those values carry nothing
+    /// a controller can use.
+    #[inline]
+    fn flush_subnormal(self) -> Self {
+        if self < Self::MIN_POSITIVE && -self < Self::MIN_POSITIVE {
+            Self::ZERO
+        } else {
+            self
+        }
+    }
     /// Clamps to [lo, hi].
     fn clamp_to(self, lo: Self, hi: Self) -> Self {
         if self < lo {
@@ -39,6 +54,7 @@ pub trait Real:
 impl Real for f32 {
     const ZERO: Self = 0.0;
     const ONE: Self = 1.0;
+    const MIN_POSITIVE: Self = f32::MIN_POSITIVE;
     fn from_f64(x: f64) -> Self {
         x as f32
     }
@@ -50,6 +66,7 @@ impl Real for f32 {
 impl Real for f64 {
     const ZERO: Self = 0.0;
     const ONE: Self = 1.0;
+    const MIN_POSITIVE: Self = f64::MIN_POSITIVE;
     fn from_f64(x: f64) -> Self {
         x
     }

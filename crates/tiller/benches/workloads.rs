@@ -33,11 +33,20 @@ fn main() {
         t.min_s * 1e3,
         t.reps
     );
-    let t = tiller::bench::bench_closed_loop(2.0);
-    println!(
-        "closed loop, n = 6, m = 2, p = 2, LQG, 1e6 samples: median {:.2} ms, min {:.2} ms, {} reps",
-        t.median_s * 1e3,
-        t.min_s * 1e3,
-        t.reps
-    );
+    for r in [
+        tiller::bench::bench_closed_loop(2.0),
+        tiller::bench::bench_monte_carlo(2.0),
+    ] {
+        println!(
+            "closed loop, n = {}, m = {}, p = {}, {} samples x {} runs: median {:.2} ms, min {:.2} ms, {} reps",
+            r.n,
+            r.m,
+            r.p,
+            r.steps,
+            r.runs,
+            r.timing.median_s * 1e3,
+            r.timing.min_s * 1e3,
+            r.timing.reps
+        );
+    }
 }

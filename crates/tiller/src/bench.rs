@@ -169,10 +169,29 @@ pub fn bench_lqg(budget_s: f64) -> Timing {
     )
 }
 
-/// Times 10⁶ samples of a discrete closed loop: a random stable plant with n = 6, m = 2,
-/// p = 2 (seed 3, spectral radius 0.9) under its velocity-form LQG runtime (Q = I, R = I).
-pub fn bench_closed_loop(budget_s: f64) -> Timing {
+/// One row of the simulation benchmark.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SimRow {
+    /// Plant states.
+    pub n: usize,
+    /// Inputs.
+    pub m: usize,
+    /// Outputs.
+    pub p: usize,
+    /// Samples per run.
+    pub steps: usize,
+    /// Runs per repetition (1, or the Monte-Carlo count).
+    pub runs: usize,
+    /// Timing of one repetition.
+    pub timing: Timing,
+}
+
+/// The closed-loop workload: a seeded random stable plant (n = 6, m = 2, p = 2, spectral
+/// radius 0.9, Ts = 0.01) under its velocity-form LQG, 10⁶ samples, step references, the
+/// indices accumulated on the fly ([`crate::metrics::RunningIndices`], nothing stored).
+pub fn bench_closed_loop(budget_s: f64) -> SimRow {
     let (n, m, p) = (6, 2, 2);
+    let steps = 1_000_000;
     let mut r = Rng::new(3);
     let a = randn_with_radius(&mut r, n, 0.9);
     let plant = StateSpace::new(
@@ -187,22 +206,74 @@ pub fn bench_closed_loop(budget_s: f64) -> Timing {
     let rr = faer::Mat::<f64>::identity(m, m);
     let d = crate::design::lqg_velocity(&plant, q.as_ref(), rr.as_ref(), None, rr.as_ref())
         .expect("the workload designs");
-    let refs = crate::sim::Steps::new(vec![(0.0, vec![1.0, -0.5])], p).expect("two references");
+    let sc = crate::sim::Scenario {
+        feedback: crate::sim::Feedback::Output,
+        x0: vec![0.0; n],
+        refs: crate::sim::Steps::new(vec![(0.0, vec![1.0, -0.5])], p).expect("two references"),
+        n_steps: steps,
+        noise: None,
+    };
     let mut rt = d.runtime();
-    time(
+    let timing = time(
         || {
-            let tr = crate::sim::closed_loop(
-                &plant,
-                &mut rt,
-                crate::sim::Feedback::Output,
-                &[0.0; 6],
-                &refs,
-                1_000_000,
-            )
-            .expect("the loop runs");
-            std::hint::black_box(tr);
+            tiller_core::Controller::reset(&mut rt);
+            let mut acc = crate::metrics::RunningIndices::new(p, m, true);
+            crate::sim::simulate(&plant, &mut rt, &sc, &mut acc).expect("the loop runs");
+            std::hint::black_box(acc.finish());
         },
         budget_s,
         50,
+    );
+    SimRow {
+        n,
+        m,
+        p,
+        steps,
+        runs: 1,
+        timing,
+    }
+}
+
+/// The Monte-Carlo workload: 100 noisy runs of the helicopter LQG experiment (3000 samples
+/// each, the case study's references, process noise through Γ and measurement noise with
+/// the identified variances), in parallel over the available cores.
+pub fn bench_monte_carlo(budget_s: f64) -> SimRow {
+    let h = crate::plants::helicopter();
+    let q = crate::linalg::diag(&[1.0, 1.0, 500.0, 500.0, 500.0, 500.0]);
+    let rr = crate::linalg::diag(&[1.0, 1.0]);
+    let d = crate::design::lqg_velocity(&h.model, q.as_ref(), rr.as_ref(), None, rr.as_ref())
+        .expect("the case study designs");
+    let noise = crate::sim::Noise::new(
+        h.gamma.clone(),
+        &crate::linalg::diag(&h.w_var),
+        &crate::linalg::diag(&h.v_var),
+        1,
     )
+    .expect("the case study's variances are valid");
+    let (runs, steps) = (100, 3000);
+    let sc = crate::sim::Scenario {
+        feedback: crate::sim::Feedback::Output,
+        x0: vec![0.0; 4],
+        refs: crate::sim::Steps::new(vec![(0.0, vec![1.5, 0.4]), (75.0, vec![1.3, 0.5])], 2)
+            .expect("two references"),
+        n_steps: steps,
+        noise: Some(noise),
+    };
+    let make = || -> Box<dyn tiller_core::Controller<f64>> { Box::new(d.runtime()) };
+    let timing = time(
+        || {
+            let mc = crate::sim::monte_carlo(&h.model, &make, &sc, runs).expect("the runs run");
+            std::hint::black_box(mc);
+        },
+        budget_s,
+        20,
+    );
+    SimRow {
+        n: 4,
+        m: 2,
+        p: 2,
+        steps,
+        runs,
+        timing,
+    }
 }

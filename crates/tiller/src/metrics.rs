@@ -8,6 +8,10 @@
 //!   absolute band (the USV thesis's regulation settling).
 //! - [`mean_square`], [`variance`]: the helicopter thesis's J = (1/N) Σ e² and σ² with
 //!   divisor N; [`iae`], [`ise`], [`itae`]: time integrals by the trapezoid rule.
+//! - [`Indices`]: all of them per channel for a recorded run; [`RunningIndices`]: the same
+//!   accumulated while the run goes, storing nothing.
+
+use crate::sim::Trace;
 
 /// Options of [`step_info`] (MATLAB's defaults).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -172,6 +176,183 @@ pub fn ise(t: &[f64], e: &[f64]) -> f64 {
 /// ∫ t |e| dt (trapezoid).
 pub fn itae(t: &[f64], e: &[f64]) -> f64 {
     trapezoid(t, |k| t[k] * e[k].abs())
+}
+
+/// The per-channel indices of a run: J_ISE, J_ISU, σ²_e, σ²_u (divisor N) as in the
+/// helicopter thesis, and IAE, ISE-integral and ITAE as trapezoid time integrals as in the
+/// bench thesis. The error is e = r − y when the loop tracks one reference per output,
+/// −y otherwise (a regulator). Entries are over outputs (`ise`, `var_e`, `iae`, `ise_dt`,
+/// `itae`) or inputs (`isu`, `var_u`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Indices {
+    /// (1/N) Σ e².
+    pub ise: Vec<f64>,
+    /// (1/N) Σ u².
+    pub isu: Vec<f64>,
+    /// Variance of e, divisor N.
+    pub var_e: Vec<f64>,
+    /// Variance of u, divisor N.
+    pub var_u: Vec<f64>,
+    /// ∫ |e| dt.
+    pub iae: Vec<f64>,
+    /// ∫ e² dt.
+    pub ise_dt: Vec<f64>,
+    /// ∫ t |e| dt.
+    pub itae: Vec<f64>,
+}
+
+impl Indices {
+    /// The indices of a recorded run.
+    pub fn of_trace(tr: &Trace) -> Indices {
+        let (_, m, p, nr) = tr.dims;
+        let errs: Vec<Vec<f64>> = (0..p)
+            .map(|i| {
+                let y = tr.y_of(i);
+                if nr == p {
+                    tr.r_of(i).iter().zip(&y).map(|(r, y)| r - y).collect()
+                } else {
+                    y.iter().map(|y| -y).collect()
+                }
+            })
+            .collect();
+        let us: Vec<Vec<f64>> = (0..m).map(|i| tr.u_of(i)).collect();
+        let per = |v: &[Vec<f64>], f: &dyn Fn(&[f64]) -> f64| v.iter().map(|x| f(x)).collect();
+        Indices {
+            ise: per(&errs, &mean_square),
+            isu: per(&us, &mean_square),
+            var_e: per(&errs, &variance),
+            var_u: per(&us, &variance),
+            iae: per(&errs, &|e| iae(&tr.t, e)),
+            ise_dt: per(&errs, &|e| ise(&tr.t, e)),
+            itae: per(&errs, &|e| itae(&tr.t, e)),
+        }
+    }
+
+    /// All indices in a fixed order (for Monte-Carlo statistics).
+    fn fields_mut(&mut self) -> [&mut Vec<f64>; 7] {
+        [
+            &mut self.ise,
+            &mut self.isu,
+            &mut self.var_e,
+            &mut self.var_u,
+            &mut self.iae,
+            &mut self.ise_dt,
+            &mut self.itae,
+        ]
+    }
+
+    fn fields(&self) -> [&Vec<f64>; 7] {
+        [
+            &self.ise,
+            &self.isu,
+            &self.var_e,
+            &self.var_u,
+            &self.iae,
+            &self.ise_dt,
+            &self.itae,
+        ]
+    }
+
+    /// Entry-wise mean and sample standard deviation (divisor N − 1, as MATLAB's `std`;
+    /// 0 for a single run) over runs of the same loop. `None` for no runs.
+    pub fn mean_std(runs: &[Indices]) -> Option<(Indices, Indices)> {
+        let first = runs.first()?;
+        let nr = runs.len() as f64;
+        let mut mean = first.clone();
+        let mut std = first.clone();
+        for i in 0..7 {
+            let len = first.fields()[i].len();
+            for j in 0..len {
+                let vals = runs.iter().map(|r| r.fields()[i][j]);
+                let mu = vals.clone().sum::<f64>() / nr;
+                let var = if runs.len() > 1 {
+                    vals.map(|v| (v - mu) * (v - mu)).sum::<f64>() / (nr - 1.0)
+                } else {
+                    0.0
+                };
+                mean.fields_mut()[i][j] = mu;
+                std.fields_mut()[i][j] = var.sqrt();
+            }
+        }
+        Some((mean, std))
+    }
+}
+
+/// The [`Indices`] of a run accumulated sample by sample, storing nothing: a
+/// [`crate::sim::Sink`] for long and Monte-Carlo runs. Means and variances use Welford's
+/// update, the integrals the trapezoid rule on consecutive samples; the results equal
+/// [`Indices::of_trace`] of the same run to rounding.
+#[derive(Clone, Debug)]
+pub struct RunningIndices {
+    tracking: bool,
+    n: usize,
+    /// Per output: mean and M2 of e, Σe², IAE, ISE, ITAE, previous |e|, e², t|e|.
+    e: Vec<[f64; 9]>,
+    /// Per input: mean and M2 of u, Σu².
+    u: Vec<[f64; 3]>,
+    t_prev: f64,
+}
+
+impl RunningIndices {
+    /// For `p` outputs and `m` inputs; `tracking` when the loop has one reference per
+    /// output (e = r − y), a regulator otherwise (e = −y).
+    pub fn new(p: usize, m: usize, tracking: bool) -> RunningIndices {
+        RunningIndices {
+            tracking,
+            n: 0,
+            e: vec![[0.0; 9]; p],
+            u: vec![[0.0; 3]; m],
+            t_prev: 0.0,
+        }
+    }
+
+    /// The indices so far (NaN entries before the first sample).
+    pub fn finish(&self) -> Indices {
+        let nf = self.n as f64;
+        let col = |v: &[[f64; 9]], k: usize| v.iter().map(|a| a[k]).collect::<Vec<f64>>();
+        Indices {
+            ise: self.e.iter().map(|a| a[2] / nf).collect(),
+            isu: self.u.iter().map(|a| a[2] / nf).collect(),
+            var_e: self.e.iter().map(|a| a[1] / nf).collect(),
+            var_u: self.u.iter().map(|a| a[1] / nf).collect(),
+            iae: col(&self.e, 3),
+            ise_dt: col(&self.e, 4),
+            itae: col(&self.e, 5),
+        }
+    }
+}
+
+impl crate::sim::Sink for RunningIndices {
+    fn sample(&mut self, t: f64, r: &[f64], y: &[f64], u: &[f64], _x: &[f64]) {
+        self.n += 1;
+        let nf = self.n as f64;
+        let dt = t - self.t_prev;
+        let first = self.n == 1;
+        for (i, acc) in self.e.iter_mut().enumerate() {
+            let e = if self.tracking { r[i] - y[i] } else { -y[i] };
+            let d = e - acc[0];
+            acc[0] += d / nf;
+            acc[1] += d * (e - acc[0]);
+            acc[2] += e * e;
+            let (ae, e2, tae) = (e.abs(), e * e, t * e.abs());
+            if !first {
+                acc[3] += 0.5 * dt * (ae + acc[6]);
+                acc[4] += 0.5 * dt * (e2 + acc[7]);
+                acc[5] += 0.5 * dt * (tae + acc[8]);
+            }
+            acc[6] = ae;
+            acc[7] = e2;
+            acc[8] = tae;
+        }
+        for (j, acc) in self.u.iter_mut().enumerate() {
+            let v = u[j];
+            let d = v - acc[0];
+            acc[0] += d / nf;
+            acc[1] += d * (v - acc[0]);
+            acc[2] += v * v;
+        }
+        self.t_prev = t;
+    }
 }
 
 #[cfg(test)]

@@ -7,6 +7,8 @@
 
 use crate::error::ModelError;
 use crate::lti::StateSpace;
+use crate::rng::Rng;
+use faer::Mat;
 use tiller_core::Controller;
 
 /// What the controller measures.
@@ -106,7 +108,325 @@ impl Trace {
     }
 }
 
-/// Runs `n_steps` samples of the discrete `plant` in closed loop with `ctrl` from `x0`.
+/// Receives every sample of a run: the time, the reference, the measured output (with
+/// measurement noise when there is any), the control and the state.
+pub trait Sink {
+    /// Sample k at time t.
+    fn sample(&mut self, t: f64, r: &[f64], y: &[f64], u: &[f64], x: &[f64]);
+}
+
+impl Trace {
+    /// An empty trace for a run of `n_steps` samples (storage reserved up front).
+    pub fn with_capacity(dims: (usize, usize, usize, usize), n_steps: usize) -> Trace {
+        let (n, m, p, nr) = dims;
+        Trace {
+            t: Vec::with_capacity(n_steps),
+            r: Vec::with_capacity(n_steps * nr),
+            y: Vec::with_capacity(n_steps * p),
+            u: Vec::with_capacity(n_steps * m),
+            x: Vec::with_capacity(n_steps * n),
+            dims,
+        }
+    }
+}
+
+impl Sink for Trace {
+    fn sample(&mut self, t: f64, r: &[f64], y: &[f64], u: &[f64], x: &[f64]) {
+        self.t.push(t);
+        self.r.extend_from_slice(r);
+        self.y.extend_from_slice(y);
+        self.u.extend_from_slice(u);
+        self.x.extend_from_slice(x);
+    }
+}
+
+/// Gaussian process and measurement noise: x(k+1) = A x(k) + B u(k) + G w(k) and
+/// y(k) = C x(k) + v(k), with w ~ N(0, W) and v ~ N(0, V) white and independent, drawn
+/// from tiller's seeded generator ([`crate::rng::Rng`]): the same seed gives the same run,
+/// bit for bit. The measured y(k) is what the controller reads and what the trace records.
+#[derive(Clone, Debug)]
+pub struct Noise {
+    g: Mat<f64>,
+    lw: Mat<f64>,
+    lv: Mat<f64>,
+    /// The seed of the generator.
+    pub seed: u64,
+}
+
+/// A square root L (L Lᵀ = M) of a covariance: Cholesky, or the square root of a diagonal
+/// with zeros (a noise-free channel); an error when M is not symmetric positive
+/// (semi)definite.
+fn cov_sqrt(name: &str, m: &Mat<f64>) -> Result<Mat<f64>, ModelError> {
+    let k = m.nrows();
+    if m.ncols() != k {
+        return Err(ModelError::BadParameter(format!(
+            "{name} must be square, got {}x{}",
+            k,
+            m.ncols()
+        )));
+    }
+    for i in 0..k {
+        for j in 0..k {
+            let v = m[(i, j)];
+            if !v.is_finite() {
+                return Err(ModelError::BadParameter(format!(
+                    "{name}[{i}][{j}] is not finite"
+                )));
+            }
+            if (v - m[(j, i)]).abs() > 1e-12 * (v.abs() + m[(j, i)].abs()) {
+                return Err(ModelError::BadParameter(format!(
+                    "{name} is not symmetric ({name}[{i}][{j}] = {v}, {name}[{j}][{i}] = {})",
+                    m[(j, i)]
+                )));
+            }
+        }
+    }
+    let diagonal = (0..k).all(|i| (0..k).all(|j| i == j || m[(i, j)] == 0.0));
+    if diagonal {
+        if let Some(i) = (0..k).find(|&i| m[(i, i)] < 0.0) {
+            return Err(ModelError::BadParameter(format!(
+                "{name}[{i}][{i}] = {} is a negative variance",
+                m[(i, i)]
+            )));
+        }
+        return Ok(Mat::from_fn(k, k, |i, j| {
+            if i == j {
+                m[(i, i)].sqrt()
+            } else {
+                0.0
+            }
+        }));
+    }
+    let llt = m
+        .llt(faer::Side::Lower)
+        .map_err(|_| ModelError::BadParameter(format!("{name} is not positive definite")))?;
+    Ok(llt.L().to_owned())
+}
+
+impl Noise {
+    /// Process noise entering through `g` (n×q) with covariance `w` (q×q) and measurement
+    /// noise with covariance `v` (p×p).
+    pub fn new(g: Mat<f64>, w: &Mat<f64>, v: &Mat<f64>, seed: u64) -> Result<Noise, ModelError> {
+        if w.nrows() != g.ncols() {
+            return Err(ModelError::BadParameter(format!(
+                "the process-noise covariance is {}x{} but G has {} columns",
+                w.nrows(),
+                w.ncols(),
+                g.ncols()
+            )));
+        }
+        Ok(Noise {
+            lw: cov_sqrt("W (process-noise covariance)", w)?,
+            lv: cov_sqrt("V (measurement-noise covariance)", v)?,
+            g,
+            seed,
+        })
+    }
+
+    /// The same noise with another seed (Monte-Carlo runs).
+    pub fn with_seed(&self, seed: u64) -> Noise {
+        Noise {
+            seed,
+            ..self.clone()
+        }
+    }
+}
+
+/// A closed-loop scenario: what is measured, where it starts, the references, the length
+/// and the noise.
+#[derive(Clone, Debug)]
+pub struct Scenario {
+    /// What the controller reads.
+    pub feedback: Feedback,
+    /// x(0).
+    pub x0: Vec<f64>,
+    /// The references.
+    pub refs: Steps,
+    /// N: samples k = 0 … N − 1.
+    pub n_steps: usize,
+    /// Noise, or none (a nominal run).
+    pub noise: Option<Noise>,
+}
+
+/// How a run ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Outcome {
+    /// Samples handed to the sink.
+    pub steps: usize,
+    /// The first sample whose state, output or control was NaN/Inf: the run stopped there
+    /// and the sink holds the samples before it.
+    pub diverged_at: Option<usize>,
+}
+
+/// The plant's matrices row-major, checked against the controller and the scenario.
+struct Prepared {
+    a: Vec<f64>,
+    b: Vec<f64>,
+    c: Vec<f64>,
+    g: Vec<f64>,
+    lw: Vec<f64>,
+    lv: Vec<f64>,
+    q: usize,
+    ts: f64,
+}
+
+fn prepare(
+    plant: &StateSpace,
+    ctrl: &dyn Controller<f64>,
+    sc: &Scenario,
+) -> Result<Prepared, ModelError> {
+    let ts = plant.ts().ok_or_else(|| {
+        ModelError::Unsupported("closed_loop needs a discrete plant (discretise it first)".into())
+    })?;
+    let (n, m, p) = (plant.n(), plant.m(), plant.p());
+    let nr = ctrl.n_references();
+    let want_meas = match sc.feedback {
+        Feedback::Output => p,
+        Feedback::State => n,
+    };
+    if ctrl.n_measurements() != want_meas || ctrl.n_controls() != m {
+        return Err(ModelError::Unsupported(format!(
+            "the controller reads {} measurements and writes {} controls; the plant gives {want_meas} ({}) and takes {m}",
+            ctrl.n_measurements(),
+            ctrl.n_controls(),
+            if sc.feedback == Feedback::Output { "outputs" } else { "states" }
+        )));
+    }
+    if sc.x0.len() != n {
+        return Err(ModelError::Unsupported(format!(
+            "the initial state has {} entries, the plant has {n} states",
+            sc.x0.len()
+        )));
+    }
+    if (0..p).any(|i| (0..m).any(|j| plant.d()[(i, j)] != 0.0)) {
+        return Err(ModelError::Unsupported(
+            "closed_loop: the plant has a direct feedthrough D != 0 (an algebraic loop with the controller); not supported yet".into(),
+        ));
+    }
+    if sc.refs.points.iter().any(|(_, r)| r.len() != nr) {
+        return Err(ModelError::Unsupported(format!(
+            "the references have the wrong length: the controller reads {nr}"
+        )));
+    }
+    let rm = |a: faer::MatRef<f64>| crate::design::row_major(a);
+    let (g, lw, lv, q) = match &sc.noise {
+        None => (Vec::new(), Vec::new(), Vec::new(), 0),
+        Some(nz) => {
+            if nz.g.nrows() != n || nz.lv.nrows() != p {
+                return Err(ModelError::Unsupported(format!(
+                    "the noise is for {} states and {} outputs, the plant has {n} and {p}",
+                    nz.g.nrows(),
+                    nz.lv.nrows()
+                )));
+            }
+            (
+                rm(nz.g.as_ref()),
+                rm(nz.lw.as_ref()),
+                rm(nz.lv.as_ref()),
+                nz.g.ncols(),
+            )
+        }
+    };
+    Ok(Prepared {
+        a: rm(plant.a()),
+        b: rm(plant.b()),
+        c: rm(plant.c()),
+        g,
+        lw,
+        lv,
+        q,
+        ts,
+    })
+}
+
+/// y = M x for a row-major M with `x.len()` columns.
+#[inline]
+fn matvec(m: &[f64], x: &[f64], y: &mut [f64]) {
+    let k = x.len();
+    if k == 0 {
+        y.fill(0.0);
+        return;
+    }
+    for (yi, row) in y.iter_mut().zip(m.chunks_exact(k)) {
+        *yi = tiller_core::dot(row, x);
+    }
+}
+
+/// y += M x.
+#[inline]
+fn matvec_add(m: &[f64], x: &[f64], y: &mut [f64]) {
+    let k = x.len();
+    if k == 0 {
+        return;
+    }
+    for (yi, row) in y.iter_mut().zip(m.chunks_exact(k)) {
+        *yi += tiller_core::dot(row, x);
+    }
+}
+
+/// Runs a scenario of the discrete `plant` in closed loop with `ctrl`, handing each sample
+/// to `sink` — a [`Trace`] to keep the run, or [`crate::metrics::RunningIndices`] to keep
+/// only its indices (nothing stored: the fast path for long and Monte-Carlo runs). The
+/// loop allocates nothing per sample. A NaN/Inf stops the run at that sample
+/// ([`Outcome::diverged_at`]); the sink keeps what came before.
+pub fn simulate<S: Sink + ?Sized>(
+    plant: &StateSpace,
+    ctrl: &mut dyn Controller<f64>,
+    sc: &Scenario,
+    sink: &mut S,
+) -> Result<Outcome, ModelError> {
+    let pr = prepare(plant, ctrl, sc)?;
+    let (n, m, p) = (plant.n(), plant.m(), plant.p());
+    let nr = ctrl.n_references();
+    let mut rng = sc.noise.as_ref().map(|nz| Rng::new(nz.seed));
+    let mut x = sc.x0.clone();
+    let mut xn = vec![0.0; n];
+    let (mut y, mut r, mut u) = (vec![0.0; p], vec![0.0; nr], vec![0.0; m]);
+    let (mut z, mut w, mut zv) = (vec![0.0; pr.q], vec![0.0; pr.q], vec![0.0; p]);
+    for k in 0..sc.n_steps {
+        let t = k as f64 * pr.ts;
+        matvec(&pr.c, &x, &mut y);
+        if let Some(rng) = rng.as_mut() {
+            zv.iter_mut().for_each(|v| *v = rng.normal());
+            matvec_add(&pr.lv, &zv, &mut y);
+        }
+        sc.refs.fill(t, &mut r);
+        let meas: &[f64] = match sc.feedback {
+            Feedback::Output => &y,
+            Feedback::State => &x,
+        };
+        ctrl.step(meas, &r, &mut u);
+        let finite = |v: &[f64]| v.iter().all(|e| e.is_finite());
+        if !(finite(&x) && finite(&y) && finite(&u)) {
+            return Ok(Outcome {
+                steps: k,
+                diverged_at: Some(k),
+            });
+        }
+        sink.sample(t, &r, &y, &u, &x);
+        matvec(&pr.a, &x, &mut xn);
+        matvec_add(&pr.b, &u, &mut xn);
+        if let Some(rng) = rng.as_mut() {
+            z.iter_mut().for_each(|v| *v = rng.normal());
+            matvec(&pr.lw, &z, &mut w);
+            matvec_add(&pr.g, &w, &mut xn);
+        }
+        // A regulated state decays through the subnormal range, which is slow to compute
+        // in and meaningless (see tiller_core::Real::flush_subnormal).
+        for v in xn.iter_mut() {
+            *v = tiller_core::Real::flush_subnormal(*v);
+        }
+        std::mem::swap(&mut x, &mut xn);
+    }
+    Ok(Outcome {
+        steps: sc.n_steps,
+        diverged_at: None,
+    })
+}
+
+/// Runs `n_steps` samples of the discrete `plant` in closed loop with `ctrl` from `x0`,
+/// without noise, and records them ([`simulate`] with a [`Trace`]). A diverging run is an
+/// error naming the sample.
 ///
 /// ```
 /// use tiller::design::dlqr;
@@ -128,75 +448,87 @@ pub fn closed_loop(
     refs: &Steps,
     n_steps: usize,
 ) -> Result<Trace, ModelError> {
-    let ts = plant.ts().ok_or_else(|| {
-        ModelError::Unsupported("closed_loop needs a discrete plant (discretise it first)".into())
-    })?;
-    let (n, m, p) = (plant.n(), plant.m(), plant.p());
-    let nr = ctrl.n_references();
-    let want_meas = match feedback {
-        Feedback::Output => p,
-        Feedback::State => n,
+    let sc = Scenario {
+        feedback,
+        x0: x0.to_vec(),
+        refs: refs.clone(),
+        n_steps,
+        noise: None,
     };
-    if ctrl.n_measurements() != want_meas || ctrl.n_controls() != m {
-        return Err(ModelError::Unsupported(format!(
-            "the controller reads {} measurements and writes {} controls; the plant gives {want_meas} ({}) and takes {m}",
-            ctrl.n_measurements(),
-            ctrl.n_controls(),
-            if feedback == Feedback::Output { "outputs" } else { "states" }
+    let dims = (plant.n(), plant.m(), plant.p(), ctrl.n_references());
+    let mut tr = Trace::with_capacity(dims, n_steps);
+    let out = simulate(plant, ctrl, &sc, &mut tr)?;
+    if let Some(k) = out.diverged_at {
+        return Err(ModelError::Numerical(format!(
+            "the simulation diverged at sample {k} (t = {}): NaN/Inf in the state, output or control",
+            k as f64 * plant.ts().unwrap_or(0.0)
         )));
-    }
-    if x0.len() != n {
-        return Err(ModelError::Unsupported(format!(
-            "the initial state has {} entries, the plant has {n} states",
-            x0.len()
-        )));
-    }
-    if (0..p).any(|i| (0..m).any(|j| plant.d()[(i, j)] != 0.0)) {
-        return Err(ModelError::Unsupported(
-            "closed_loop: the plant has a direct feedthrough D != 0 (an algebraic loop with the controller); not supported yet".into(),
-        ));
-    }
-    if refs.points.iter().any(|(_, r)| r.len() != nr) {
-        return Err(ModelError::Unsupported(format!(
-            "the references have the wrong length: the controller reads {nr}"
-        )));
-    }
-    // Row-major copies: the loop is plain slices.
-    let rm = |a: faer::MatRef<f64>| crate::design::row_major(a);
-    let (a, b, c) = (rm(plant.a()), rm(plant.b()), rm(plant.c()));
-    let mut tr = Trace {
-        t: Vec::with_capacity(n_steps),
-        r: vec![0.0; n_steps * nr],
-        y: vec![0.0; n_steps * p],
-        u: vec![0.0; n_steps * m],
-        x: vec![0.0; n_steps * n],
-        dims: (n, m, p, nr),
-    };
-    let mut x = x0.to_vec();
-    let mut xn = vec![0.0; n];
-    for k in 0..n_steps {
-        let t = k as f64 * ts;
-        tr.t.push(t);
-        let (yk, rk, uk) = (
-            &mut tr.y[k * p..(k + 1) * p],
-            &mut tr.r[k * nr..(k + 1) * nr],
-            &mut tr.u[k * m..(k + 1) * m],
-        );
-        for (i, yi) in yk.iter_mut().enumerate() {
-            *yi = (0..n).map(|j| c[i * n + j] * x[j]).sum();
-        }
-        refs.fill(t, rk);
-        let meas: &[f64] = match feedback {
-            Feedback::Output => yk,
-            Feedback::State => &x,
-        };
-        ctrl.step(meas, rk, uk);
-        tr.x[k * n..(k + 1) * n].copy_from_slice(&x);
-        for (i, xi) in xn.iter_mut().enumerate() {
-            *xi = (0..n).map(|j| a[i * n + j] * x[j]).sum::<f64>()
-                + (0..m).map(|j| b[i * m + j] * uk[j]).sum::<f64>();
-        }
-        std::mem::swap(&mut x, &mut xn);
     }
     Ok(tr)
+}
+
+/// Monte-Carlo runs of one noisy scenario: the indices of every run, their mean and sample
+/// standard deviation.
+#[derive(Clone, Debug)]
+pub struct MonteCarlo {
+    /// Run i used the seed `seeds[i]`.
+    pub seeds: Vec<u64>,
+    /// The indices of each run.
+    pub runs: Vec<crate::metrics::Indices>,
+    /// Entry-wise mean over the runs.
+    pub mean: crate::metrics::Indices,
+    /// Entry-wise sample standard deviation (divisor N − 1).
+    pub std: crate::metrics::Indices,
+}
+
+/// `runs` runs of a noisy scenario in parallel (rayon), run i with seed `noise.seed + i`,
+/// each with a fresh controller from `make` and nothing stored but its indices. The runs
+/// are independent, so the result does not depend on the number of threads: the same
+/// seed gives the same statistics, bit for bit. A diverging run is an error naming the
+/// run, its seed and the sample.
+pub fn monte_carlo(
+    plant: &StateSpace,
+    make: &(dyn Fn() -> Box<dyn Controller<f64>> + Sync),
+    sc: &Scenario,
+    runs: usize,
+) -> Result<MonteCarlo, ModelError> {
+    use rayon::prelude::*;
+    let noise = sc.noise.as_ref().ok_or_else(|| {
+        ModelError::Unsupported(
+            "Monte-Carlo runs need noise: without it every run is the same".into(),
+        )
+    })?;
+    if runs == 0 {
+        return Err(ModelError::BadParameter("runs must be at least 1".into()));
+    }
+    let seeds: Vec<u64> = (0..runs as u64)
+        .map(|i| noise.seed.wrapping_add(i))
+        .collect();
+    let results: Vec<Result<crate::metrics::Indices, ModelError>> = seeds
+        .par_iter()
+        .map(|&seed| {
+            let mut ctrl = make();
+            let run = Scenario {
+                noise: Some(noise.with_seed(seed)),
+                ..sc.clone()
+            };
+            let tracking = ctrl.n_references() == plant.p();
+            let mut acc = crate::metrics::RunningIndices::new(plant.p(), plant.m(), tracking);
+            let out = simulate(plant, ctrl.as_mut(), &run, &mut acc)?;
+            if let Some(k) = out.diverged_at {
+                return Err(ModelError::Numerical(format!(
+                    "the run with seed {seed} diverged at sample {k}"
+                )));
+            }
+            Ok(acc.finish())
+        })
+        .collect();
+    let runs_ok = results.into_iter().collect::<Result<Vec<_>, _>>()?;
+    let (mean, std) = crate::metrics::Indices::mean_std(&runs_ok).expect("at least one run");
+    Ok(MonteCarlo {
+        seeds,
+        runs: runs_ok,
+        mean,
+        std,
+    })
 }

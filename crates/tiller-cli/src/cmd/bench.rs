@@ -7,7 +7,7 @@ use serde_json::{json, Map, Value};
 use std::fmt::Write;
 
 /// Workload names, in run order.
-pub const WORKLOADS: &[&str] = &["c2d", "dare"];
+pub const WORKLOADS: &[&str] = &["c2d", "dare", "sim"];
 
 /// Runs every workload, or only `only`.
 pub fn run(only: Option<&str>, budget: f64) -> Result<Output, CliError> {
@@ -78,6 +78,38 @@ pub fn run(only: Option<&str>, budget: f64) -> Result<Output, CliError> {
             arr.push(json!({"n": r.n, "m": r.m, "median_s": out::num(r.timing.median_s), "min_s": out::num(r.timing.min_s), "reps": r.timing.reps, "rel_residual": out::num(r.rel_residual)}));
         }
         json.insert("dare".into(), Value::Array(arr));
+    }
+    if only.is_none_or(|o| o == "sim") {
+        let rows = [
+            tiller::bench::bench_closed_loop(budget),
+            tiller::bench::bench_monte_carlo(budget),
+        ];
+        let _ = writeln!(
+            t,
+            "sim (closed loop, indices on the fly: a random n = 6 plant under LQG, 1e6 samples; the helicopter LQG with noise, 100 Monte-Carlo runs on all cores)"
+        );
+        let _ = writeln!(
+            t,
+            "{:>6} {:>4} {:>4} {:>9} {:>5} {:>14} {:>14} {:>7}",
+            "n", "m", "p", "steps", "runs", "median (ms)", "min (ms)", "reps"
+        );
+        let mut arr = Vec::new();
+        for r in rows {
+            let _ = writeln!(
+                t,
+                "{:>6} {:>4} {:>4} {:>9} {:>5} {:>14.3} {:>14.3} {:>7}",
+                r.n,
+                r.m,
+                r.p,
+                r.steps,
+                r.runs,
+                r.timing.median_s * 1e3,
+                r.timing.min_s * 1e3,
+                r.timing.reps
+            );
+            arr.push(json!({"n": r.n, "m": r.m, "p": r.p, "steps": r.steps, "runs": r.runs, "median_s": out::num(r.timing.median_s), "min_s": out::num(r.timing.min_s), "reps": r.timing.reps}));
+        }
+        json.insert("sim".into(), Value::Array(arr));
     }
     Ok(Output {
         json: Value::Object(json),

@@ -1,9 +1,9 @@
 //! `tiller simulate FILE [--csv PATH]`: the file's design closed on its (discrete) model,
 //! with the `[simulation]` scenario, and the indices and step metrics of the run.
 //!
-//! This slice covers discrete linear plants without noise; `noise`, `seed`, `runs`,
-//! `saturation` and `disturbances` are refused with a message until the simulator grows
-//! them.
+//! This slice covers discrete linear plants, nominal or with Gaussian noise (`noise`,
+//! `seed`) and Monte-Carlo runs (`runs`); `saturation`, `disturbances`, `inputs` and `ts`
+//! are refused with a message until the simulator grows them.
 
 use super::design::design_doc;
 use super::Output;
@@ -14,10 +14,8 @@ use serde_json::{json, Value};
 use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::Path;
-use tiller::metrics::{
-    iae, itae, mean_square, regulation_settling, step_info, variance, StepInfoOptions,
-};
-use tiller::sim::{closed_loop, Steps, Trace};
+use tiller::metrics::{regulation_settling, step_info, Indices, StepInfoOptions};
+use tiller::sim::{monte_carlo, simulate, Noise, Scenario, Steps, Trace};
 
 const KEYS: &[&str] = &[
     "t_final",
@@ -25,8 +23,72 @@ const KEYS: &[&str] = &[
     "initial_state",
     "regulation_band",
     "noise",
+    "seed",
+    "runs",
 ];
-const LATER: &[&str] = &["seed", "runs", "saturation", "disturbances", "inputs", "ts"];
+const LATER: &[&str] = &["saturation", "disturbances", "inputs", "ts"];
+
+/// A non-negative integer key.
+fn count(t: &Table, k: &str) -> Result<Option<u64>, CliError> {
+    match t.number(k)? {
+        None => Ok(None),
+        Some(v) if v >= 0.0 && v.fract() == 0.0 && v < 9.0e15 => Ok(Some(v as u64)),
+        Some(v) => Err(t.err(k, format!("must be a non-negative integer, got {v}"))),
+    }
+}
+
+/// The noise of `[model]` (`g`, `[model.noise]`) when `noise = true`.
+fn model_noise(
+    doc: &Doc,
+    spec: &crate::file::ModelSpec,
+    n: usize,
+    p: usize,
+    seed: u64,
+) -> Result<Noise, CliError> {
+    let nz = spec.noise.as_ref().ok_or_else(|| {
+        doc.err(
+            "model.noise",
+            "missing: noise = true needs [model.noise] with w_var and v_var",
+        )
+    })?;
+    let g = match &spec.g {
+        Some(g) => g.clone(),
+        None if nz.w_var.len() == n => faer::Mat::identity(n, n),
+        None => {
+            return Err(doc.err(
+                "model.g",
+                format!(
+                    "missing: w_var has {} entries but the model has {n} states (give g, n x {})",
+                    nz.w_var.len(),
+                    nz.w_var.len()
+                ),
+            ))
+        }
+    };
+    if nz.w_var.len() != g.ncols() {
+        return Err(doc.err(
+            "model.noise.w_var",
+            format!(
+                "has {} entries, g has {} columns",
+                nz.w_var.len(),
+                g.ncols()
+            ),
+        ));
+    }
+    if nz.v_var.len() != p {
+        return Err(doc.err(
+            "model.noise.v_var",
+            format!("has {} entries, the model has {p} outputs", nz.v_var.len()),
+        ));
+    }
+    Noise::new(
+        g,
+        &tiller::linalg::diag(&nz.w_var),
+        &tiller::linalg::diag(&nz.v_var),
+        seed,
+    )
+    .map_err(|e| CliError::model(&doc.file, "model.noise", e))
+}
 
 fn references(t: &Table, p: usize) -> Result<Vec<(f64, Vec<f64>)>, CliError> {
     let Some(node) = t.get("references") else {
@@ -106,11 +168,20 @@ pub fn run(path: &Path, csv_path: Option<&Path>) -> Result<Output, CliError> {
         }
     }
     t.only(KEYS)?;
-    if t.boolean("noise")? == Some(true) {
+    let noisy = t.boolean("noise")?.unwrap_or(false);
+    let seed = count(&t, "seed")?.unwrap_or(1);
+    let runs = count(&t, "runs")?.unwrap_or(1);
+    if runs == 0 {
+        return Err(t.err("runs", "must be at least 1"));
+    }
+    if runs > 1 && !noisy {
         return Err(t.err(
-            "noise",
-            "noisy simulation is not supported yet; set noise = false",
+            "runs",
+            "Monte-Carlo runs need noise = true (without noise every run is the same)",
         ));
+    }
+    if t.has("seed") && !noisy {
+        return Err(t.err("seed", "has no effect without noise = true"));
     }
     let (mut ctrl, feedback) = designed.runtime.ok_or_else(|| {
         doc.err(
@@ -152,39 +223,65 @@ pub fn run(path: &Path, csv_path: Option<&Path>) -> Result<Output, CliError> {
     let n_refs = refs.len();
     let steps = Steps::new(refs.clone(), nr)
         .map_err(|e| CliError::model(&doc.file, "simulation.references", e))?;
-    let tr = closed_loop(&sys, ctrl.as_mut(), feedback, &x0, &steps, n_steps)
+    let noise = if noisy {
+        Some(model_noise(&doc, &designed.spec, sys.n(), sys.p(), seed)?)
+    } else {
+        None
+    };
+    let sc = Scenario {
+        feedback,
+        x0,
+        refs: steps,
+        n_steps,
+        noise,
+    };
+    let mut tr = Trace::with_capacity((sys.n(), sys.m(), sys.p(), nr), n_steps);
+    let outcome = simulate(&sys, ctrl.as_mut(), &sc, &mut tr)
         .map_err(|e| CliError::model(&doc.file, "simulation", e))?;
+    // The CSV is written before a divergence is reported, so the partial run is kept.
     if let Some(p) = csv_path {
         csv(p, &tr).map_err(|e| CliError::usage(format!("--csv {}: {e}", p.display())))?;
     }
+    if let Some(k) = outcome.diverged_at {
+        return Err(CliError::numerical(format!(
+            "{}: the simulation diverged at sample {k} (t = {}): NaN/Inf in the state, output or control{}",
+            doc.file,
+            k as f64 * ts,
+            csv_path.map_or(String::new(), |p| format!("; the {k} samples before it are in {}", p.display()))
+        )));
+    }
     let (n, m, p, _) = tr.dims;
-    // The error of output i: r_i − y_i when the loop tracks references, −y_i otherwise.
-    let err_of = |i: usize| -> Vec<f64> {
-        let y = tr.y_of(i);
-        if nr == p {
-            tr.r_of(i).iter().zip(&y).map(|(r, y)| r - y).collect()
-        } else {
-            y.iter().map(|y| -y).collect()
-        }
+    let idx = Indices::of_trace(&tr);
+    let (ise, isu, var_e, var_u, iae_v, itae_v) = (
+        &idx.ise, &idx.isu, &idx.var_e, &idx.var_u, &idx.iae, &idx.itae,
+    );
+    let mc = if runs > 1 {
+        // Each run re-creates the controller from the same (deterministic) design.
+        let make = || -> Box<dyn tiller_core::Controller<f64>> {
+            design_doc(&doc)
+                .ok()
+                .and_then(|d| d.runtime)
+                .map(|(c, _)| c)
+                .expect("the design succeeded above and is deterministic")
+        };
+        Some(
+            monte_carlo(&sys, &make, &sc, runs as usize)
+                .map_err(|e| CliError::model(&doc.file, "simulation", e))?,
+        )
+    } else {
+        None
     };
-    let errs: Vec<Vec<f64>> = (0..p).map(err_of).collect();
-    let us: Vec<Vec<f64>> = (0..m).map(|i| tr.u_of(i)).collect();
-    let per =
-        |v: &[Vec<f64>], f: &dyn Fn(&[f64]) -> f64| v.iter().map(|x| f(x)).collect::<Vec<f64>>();
-    let ise = per(&errs, &mean_square);
-    let isu = per(&us, &mean_square);
-    let var_e = per(&errs, &variance);
-    let var_u = per(&us, &variance);
-    let iae_v = per(&errs, &|e| iae(&tr.t, e));
-    let itae_v = per(&errs, &|e| itae(&tr.t, e));
     let mut json = json!({
         "n_steps": n_steps,
         "ts": ts,
         "indices": {
-            "ise": out::vec(&ise), "isu": out::vec(&isu),
-            "var_e": out::vec(&var_e), "var_u": out::vec(&var_u),
-            "iae": out::vec(&iae_v), "itae": out::vec(&itae_v),
+            "ise": out::vec(ise), "isu": out::vec(isu),
+            "var_e": out::vec(var_e), "var_u": out::vec(var_u),
+            "iae": out::vec(iae_v), "itae": out::vec(itae_v),
         },
+        "noise": noisy,
+        "seed": if noisy { json!(seed) } else { Value::Null },
+        "monte_carlo": Value::Null,
         "step_info": Value::Null,
         "regulation": Value::Null,
         "design": design_json,
@@ -205,12 +302,12 @@ pub fn run(path: &Path, csv_path: Option<&Path>) -> Result<Output, CliError> {
             .collect::<String>()
     );
     for (name, v) in [
-        ("J_ISE", &ise),
-        ("J_ISU", &isu),
-        ("var_e", &var_e),
-        ("var_u", &var_u),
-        ("IAE", &iae_v),
-        ("ITAE", &itae_v),
+        ("J_ISE", ise),
+        ("J_ISU", isu),
+        ("var_e", var_e),
+        ("var_u", var_u),
+        ("IAE", iae_v),
+        ("ITAE", itae_v),
     ] {
         let _ = writeln!(
             text,
@@ -262,6 +359,40 @@ pub fn run(path: &Path, csv_path: Option<&Path>) -> Result<Output, CliError> {
                 .join(", ")
         );
         json["regulation"] = Value::Array(set);
+    }
+    if let Some(mc) = &mc {
+        let stats = |i: &Indices| json!({"ise": out::vec(&i.ise), "isu": out::vec(&i.isu), "var_e": out::vec(&i.var_e), "var_u": out::vec(&i.var_u), "iae": out::vec(&i.iae), "itae": out::vec(&i.itae)});
+        json["monte_carlo"] = json!({
+            "runs": mc.runs.len(),
+            "seeds": [mc.seeds[0], mc.seeds[mc.seeds.len() - 1]],
+            "mean": stats(&mc.mean),
+            "std": stats(&mc.std),
+        });
+        let _ = writeln!(
+            text,
+            "\nMonte Carlo: {} runs, seeds {}..={} (mean ± sample std)",
+            mc.runs.len(),
+            mc.seeds[0],
+            mc.seeds[mc.seeds.len() - 1]
+        );
+        for (name, mu, sd) in [
+            ("J_ISE", &mc.mean.ise, &mc.std.ise),
+            ("J_ISU", &mc.mean.isu, &mc.std.isu),
+            ("var_e", &mc.mean.var_e, &mc.std.var_e),
+            ("var_u", &mc.mean.var_u, &mc.std.var_u),
+        ] {
+            let _ = writeln!(
+                text,
+                "{name:>10} {}",
+                mu.iter()
+                    .zip(sd.iter())
+                    .map(|(a, b)| format!(
+                        "{:>24}",
+                        format!("{} ± {}", out::fmt_num(*a), out::fmt_num(*b))
+                    ))
+                    .collect::<String>()
+            );
+        }
     }
     if let Some(p) = csv_path {
         let _ = writeln!(text, "\nwrote {}", p.display());
