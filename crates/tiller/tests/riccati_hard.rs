@@ -396,12 +396,6 @@ proptest! {
         prop_assert!(s.poles.iter().all(|z| z.norm() < 1.0));
         // Laub's X differs from the robust one by what its own residual explains: to first
         // order X_laub − X = Δ with A_cᵀ Δ A_c − Δ + F(X_laub) = 0 (A_c the closed loop).
-        // Laub's Schur form of the 2n×2n symplectic matrix (faer's unblocked complex QZ) is
-        // the slow part of this test: compare the methods up to n = 24, where it still
-        // takes milliseconds in a test build.
-        if n > 24 {
-            return Ok(());
-        }
         // Unrefined Laub may lose digits on a thin B and a large ρ(A); then its X must be
         // refused by the verification, never returned.
         let l = match dare_with(&p, &SCHUR) {

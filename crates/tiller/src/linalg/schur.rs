@@ -1,18 +1,16 @@
 //! Complex Schur decomposition and its reordering.
 //!
-//! faer exposes no Schur form of its own, so it is taken from faer's complex QZ algorithm
-//! on the pair (A, I): then Q^H A Z = S and Q^H Z = T are upper triangular, T is unitary
-//! and hence diagonal, and A = Q (S T^H) Q^H. Reordering swaps adjacent diagonal entries
-//! with one Givens rotation each (the complex analogue of LAPACK's `ztrexc`): for
-//! T₂ = [[a, b], [0, c]] the rotation whose first column is the eigenvector [b, c − a]
-//! of c brings c to the top.
+//! faer exposes no Schur form, so tiller computes its own: Householder reduction to upper
+//! Hessenberg form, then the implicitly shifted complex QR iteration with Wilkinson shifts
+//! and Givens rotations (Golub & Van Loan, Matrix Computations, 4th ed., §7.4–7.5, in its
+//! complex single-shift form), accumulating the unitary U. Reordering swaps adjacent
+//! diagonal entries with one Givens rotation each (the complex analogue of LAPACK's
+//! `ztrexc`): for T₂ = [[a, b], [0, c]] the rotation whose first column is the eigenvector
+//! [b, c − a] of c brings c to the top.
 
 use crate::c64;
 use crate::error::{ModelError, Result};
-use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::linalg::evd::ComputeEigenvectors;
-use faer::linalg::gevd::{gen_hessenberg, qz_cplx};
-use faer::{Mat, MatRef, Par};
+use faer::{Mat, MatRef};
 
 /// A complex Schur form A = U T U^H, U unitary, T upper triangular.
 #[derive(Clone, Debug)]
@@ -57,54 +55,180 @@ pub fn schur_c(a: MatRef<c64>) -> Result<Schur> {
             t: Mat::zeros(0, 0),
         });
     }
-    let mut s = a.to_owned();
-    let mut t = Mat::<c64>::identity(n, n);
-    let mut q = Mat::<c64>::identity(n, n);
-    let mut z = Mat::<c64>::identity(n, n);
-    let mut alpha = faer::Col::<c64>::zeros(n);
-    let mut beta = faer::Col::<c64>::zeros(n);
-    let hp = faer::auto!(c64);
-    let sp = faer::auto!(c64);
-    let mut mem = MemBuffer::new(
-        gen_hessenberg::generalized_hessenberg_scratch::<c64>(n, hp)
-            .or(qz_cplx::hessenberg_to_qz_scratch::<c64>(n, Par::Seq, sp)),
-    );
-    gen_hessenberg::generalized_hessenberg(
-        s.as_mut(),
-        t.as_mut(),
-        Some(q.as_mut()),
-        Some(z.as_mut()),
-        Par::Seq,
-        MemStack::new(&mut mem),
-        hp,
-    );
-    qz_cplx::hessenberg_to_qz(
-        s.as_mut(),
-        t.as_mut(),
-        Some(q.as_mut()),
-        Some(z.as_mut()),
-        alpha.as_mut(),
-        beta.as_mut(),
-        ComputeEigenvectors::Yes,
-        Par::Seq,
-        sp,
-        MemStack::new(&mut mem),
-    );
-    // T = Q^H Z is diagonal and unitary: A Q = Q S T^H.
-    let mut tt = Mat::<c64>::zeros(n, n);
+    let mut t = a.to_owned();
+    let mut u = Mat::<c64>::identity(n, n);
+    hessenberg(&mut t, &mut u);
+    shifted_qr(&mut t, &mut u)?;
     for j in 0..n {
-        let d = t[(j, j)];
-        if d.norm().is_nan() || d.norm() <= 0.5 {
-            return Err(ModelError::Numerical(
-                "QZ on (A, I) did not converge to a unitary T".into(),
-            ));
-        }
-        let dc = d.conj() / d.norm_sqr();
-        for i in 0..=j {
-            tt[(i, j)] = s[(i, j)] * dc;
+        for i in j + 1..n {
+            t[(i, j)] = c64::new(0.0, 0.0);
         }
     }
-    Ok(Schur { u: q, t: tt })
+    Ok(Schur { u, t })
+}
+
+/// T ← Hᵀ T H with Householder reflectors H zeroing T below its subdiagonal; U ← U H.
+fn hessenberg(t: &mut Mat<c64>, u: &mut Mat<c64>) {
+    let n = t.nrows();
+    let zero = c64::new(0.0, 0.0);
+    let mut v = vec![zero; n];
+    for k in 0..n.saturating_sub(2) {
+        let len = n - k - 1;
+        let norm = (0..len)
+            .map(|i| t[(k + 1 + i, k)].norm_sqr())
+            .sum::<f64>()
+            .sqrt();
+        let x0 = t[(k + 1, k)];
+        let tail = (1..len).map(|i| t[(k + 1 + i, k)].norm_sqr()).sum::<f64>();
+        if tail == 0.0 {
+            continue;
+        }
+        // v = x − α e₁ with α = −e^{i arg x₀}‖x‖ (no cancellation in v₀).
+        let phase = if x0.norm() == 0.0 {
+            c64::new(1.0, 0.0)
+        } else {
+            x0 / x0.norm()
+        };
+        let alpha = -phase * norm;
+        for i in 0..len {
+            v[i] = t[(k + 1 + i, k)];
+        }
+        v[0] -= alpha;
+        let vv: f64 = v[..len].iter().map(|z| z.norm_sqr()).sum();
+        let beta = 2.0 / vv;
+        // Rows k+1.. of T: T ← (I − β v v^H) T.
+        for j in 0..n {
+            let mut s = zero;
+            for i in 0..len {
+                s += v[i].conj() * t[(k + 1 + i, j)];
+            }
+            s *= beta;
+            for i in 0..len {
+                t[(k + 1 + i, j)] -= v[i] * s;
+            }
+        }
+        // Columns k+1.. of T and U: X ← X (I − β v v^H).
+        for m in [&mut *t, &mut *u] {
+            for r in 0..n {
+                let mut s = zero;
+                for i in 0..len {
+                    s += m[(r, k + 1 + i)] * v[i];
+                }
+                s *= beta;
+                for i in 0..len {
+                    m[(r, k + 1 + i)] -= s * v[i].conj();
+                }
+            }
+        }
+        t[(k + 1, k)] = alpha;
+        for i in 1..len {
+            t[(k + 1 + i, k)] = zero;
+        }
+    }
+}
+
+/// A rotation R = [[c, s], [−s̄, c]] (c real) with R [f; g] = [r; 0].
+fn rot(f: c64, g: c64) -> (f64, c64) {
+    let (nf, ng) = (f.norm(), g.norm());
+    if ng == 0.0 {
+        return (1.0, c64::new(0.0, 0.0));
+    }
+    if nf == 0.0 {
+        return (0.0, g.conj() / ng);
+    }
+    let r = nf.hypot(ng);
+    (nf / r, (f / nf) * g.conj() / r)
+}
+
+/// The eigenvalue of [[a, b], [c, d]] nearer to d (Wilkinson's shift).
+fn wilkinson(a: c64, b: c64, c: c64, d: c64) -> c64 {
+    let half = (a - d) * 0.5;
+    let disc = (half * half + b * c).sqrt();
+    let (l1, l2) = ((a + d) * 0.5 + disc, (a + d) * 0.5 - disc);
+    if (l1 - d).norm() <= (l2 - d).norm() {
+        l1
+    } else {
+        l2
+    }
+}
+
+/// Reduces an upper Hessenberg T to upper triangular form by implicitly shifted QR steps,
+/// T ← R T R^H, U ← U R^H for each rotation R.
+fn shifted_qr(t: &mut Mat<c64>, u: &mut Mat<c64>) -> Result<()> {
+    let n = t.nrows();
+    let zero = c64::new(0.0, 0.0);
+    let mut hi = n - 1;
+    let mut iter = 0usize;
+    let mut total = 0usize;
+    while hi > 0 {
+        // The active block l..=hi: the subdiagonal below row l is negligible.
+        let mut l = hi;
+        while l > 0 {
+            let s = t[(l - 1, l - 1)].norm() + t[(l, l)].norm();
+            let sub = t[(l, l - 1)].norm();
+            if sub <= f64::EPSILON * s || sub < f64::MIN_POSITIVE {
+                t[(l, l - 1)] = zero;
+                break;
+            }
+            l -= 1;
+        }
+        if l == hi {
+            hi -= 1;
+            iter = 0;
+            continue;
+        }
+        iter += 1;
+        total += 1;
+        if total > 60 * n {
+            return Err(ModelError::Numerical(format!(
+                "the Schur QR iteration did not converge in {} sweeps",
+                60 * n
+            )));
+        }
+        let mu = if iter.is_multiple_of(11) {
+            // An exceptional shift breaks the rare cycles of the Wilkinson shift.
+            t[(hi, hi)] + c64::new(0.75 * t[(hi, hi - 1)].norm(), 0.0)
+        } else {
+            wilkinson(
+                t[(hi - 1, hi - 1)],
+                t[(hi - 1, hi)],
+                t[(hi, hi - 1)],
+                t[(hi, hi)],
+            )
+        };
+        let (mut x, mut y) = (t[(l, l)] - mu, t[(l + 1, l)]);
+        for k in l..hi {
+            let (c, s) = rot(x, y);
+            let sc = s.conj();
+            // Rows k, k+1 (columns from k−1, or l for the first rotation, to the end).
+            let j0 = if k > l { k - 1 } else { l };
+            for j in j0..n {
+                let (p, q) = (t[(k, j)], t[(k + 1, j)]);
+                t[(k, j)] = p * c + s * q;
+                t[(k + 1, j)] = q * c - sc * p;
+            }
+            // Columns k, k+1 of T (rows up to the bulge) and of U.
+            let i1 = (k + 2).min(hi);
+            for i in 0..=i1 {
+                let (p, q) = (t[(i, k)], t[(i, k + 1)]);
+                t[(i, k)] = p * c + q * sc;
+                t[(i, k + 1)] = q * c - p * s;
+            }
+            for i in 0..n {
+                let (p, q) = (u[(i, k)], u[(i, k + 1)]);
+                u[(i, k)] = p * c + q * sc;
+                u[(i, k + 1)] = q * c - p * s;
+            }
+            if k > l {
+                t[(k + 1, k - 1)] = zero;
+            }
+            if k + 1 < hi {
+                x = t[(k + 1, k)];
+                y = t[(k + 2, k)];
+            }
+        }
+    }
+    Ok(())
 }
 
 /// A Givens rotation G = [[c, s], [−s̄, c]] (c real) with G^H [f; g] = [r; 0].
