@@ -6,3 +6,4 @@ pub mod cmd;
 pub mod error;
 pub mod file;
 pub mod output;
+pub mod plot;

@@ -100,6 +100,9 @@ enum Command {
         /// Write every sample (t, r_*, y_*, u_*, x_*) to this CSV file.
         #[arg(long)]
         csv: Option<PathBuf>,
+        /// Draw the outputs with their references and the controls to this PNG or SVG file.
+        #[arg(long)]
+        plot: Option<PathBuf>,
     },
     /// Run tiller's standard benchmark workloads.
     Bench {
@@ -152,7 +155,9 @@ fn run(cli: &Cli) -> Result<Output, CliError> {
             *explain,
         ),
         Command::Design { file } => cmd::design::run(file),
-        Command::Simulate { file, csv } => cmd::simulate::run(file, csv.as_deref()),
+        Command::Simulate { file, csv, plot } => {
+            cmd::simulate::run(file, csv.as_deref(), plot.as_deref())
+        }
         Command::Bench { only, budget } => cmd::bench::run(only.as_deref(), *budget),
     }
 }

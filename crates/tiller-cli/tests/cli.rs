@@ -994,6 +994,58 @@ fn simulate_case_loops() {
     assert_eq!(lines.len(), 3001);
     assert!(lines[1501].starts_with("75,1.3,0.5,"), "{}", lines[1501]);
     let _ = std::fs::remove_file(csv);
+    // Plots: PNG and SVG by extension, text from the bundled font; anything else is refused.
+    let dir = std::env::temp_dir();
+    let png = dir.join(format!("tiller-sim-{}.png", std::process::id()));
+    let svg = dir.join(format!("tiller-sim-{}.svg", std::process::id()));
+    for (path, magic) in [(&png, &b"\x89PNG"[..]), (&svg, &b"<svg"[..])] {
+        let r = tiller(&[
+            "simulate",
+            "examples/helicopter_lqg.toml",
+            "--plot",
+            path.to_str().unwrap(),
+        ]);
+        assert_eq!(r.code, 0, "{}", r.stderr);
+        let bytes = std::fs::read(path).unwrap();
+        assert!(
+            bytes.len() > 10_000,
+            "{} is {} bytes",
+            path.display(),
+            bytes.len()
+        );
+        let start = bytes.windows(magic.len()).position(|w| w == magic);
+        assert!(
+            start.is_some_and(|i| i < 100),
+            "{} lacks {magic:?}",
+            path.display()
+        );
+        let _ = std::fs::remove_file(path);
+    }
+    let svg_text = {
+        let r = tiller(&[
+            "simulate",
+            "examples/usv_xg0_dlqt.toml",
+            "--plot",
+            svg.to_str().unwrap(),
+        ]);
+        assert_eq!(r.code, 0, "{}", r.stderr);
+        std::fs::read_to_string(&svg).unwrap()
+    };
+    assert!(svg_text.contains("controls"), "the SVG carries its text");
+    let _ = std::fs::remove_file(&svg);
+    let r = tiller(&[
+        "simulate",
+        "examples/helicopter_lqg.toml",
+        "--plot",
+        "/tmp/x.jpg",
+    ]);
+    assert_eq!(r.code, 2);
+    assert!(
+        r.stderr
+            .contains("--plot /tmp/x.jpg: the plot file must end in .png or .svg"),
+        "{}",
+        r.stderr
+    );
 }
 
 #[test]

@@ -151,7 +151,11 @@ fn csv(path: &Path, tr: &Trace) -> std::io::Result<()> {
 }
 
 /// Runs the command.
-pub fn run(path: &Path, csv_path: Option<&Path>) -> Result<Output, CliError> {
+pub fn run(
+    path: &Path,
+    csv_path: Option<&Path>,
+    plot_path: Option<&Path>,
+) -> Result<Output, CliError> {
     let doc = Doc::load(path)?;
     let designed = design_doc(&doc)?;
     let (design_json, design_text) = (designed.json(), designed.text(&doc.file));
@@ -241,6 +245,15 @@ pub fn run(path: &Path, csv_path: Option<&Path>) -> Result<Output, CliError> {
     // The CSV is written before a divergence is reported, so the partial run is kept.
     if let Some(p) = csv_path {
         csv(p, &tr).map_err(|e| CliError::usage(format!("--csv {}: {e}", p.display())))?;
+    }
+    if let Some(pp) = plot_path {
+        let labels = crate::plot::Labels {
+            title: &format!("{} ({} loop)", doc.file, designed.kind),
+            outputs: sys.output_names(),
+            inputs: sys.input_names(),
+        };
+        crate::plot::plot(pp, &tr, &labels)
+            .map_err(|e| CliError::usage(format!("--plot {}: {e}", pp.display())))?;
     }
     if let Some(k) = outcome.diverged_at {
         return Err(CliError::numerical(format!(
@@ -394,7 +407,7 @@ pub fn run(path: &Path, csv_path: Option<&Path>) -> Result<Output, CliError> {
             );
         }
     }
-    if let Some(p) = csv_path {
+    for p in [csv_path, plot_path].into_iter().flatten() {
         let _ = writeln!(text, "\nwrote {}", p.display());
     }
     Ok(Output { json, text })
