@@ -186,6 +186,11 @@ impl<'a> Table<'a> {
         self.doc.err(&self.key(k), msg)
     }
 
+    /// The whole table.
+    pub fn raw(&self) -> &'a BTreeMap<String, Node> {
+        self.t
+    }
+
     /// Raw child value.
     pub fn get(&self, k: &str) -> Option<&'a Node> {
         self.t.get(k)

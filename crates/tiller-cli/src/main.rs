@@ -104,6 +104,12 @@ enum Command {
         #[arg(long)]
         plot: Option<PathBuf>,
     },
+    /// Run the file's analysis, design and simulation and compare every [expected] key
+    /// tiller computes (tolerances in [expected.tolerance]); exit 1 on any miss.
+    Check {
+        /// Experiment file with [expected].
+        file: PathBuf,
+    },
     /// Run tiller's standard benchmark workloads.
     Bench {
         /// Run only this workload.
@@ -158,6 +164,7 @@ fn run(cli: &Cli) -> Result<Output, CliError> {
         Command::Simulate { file, csv, plot } => {
             cmd::simulate::run(file, csv.as_deref(), plot.as_deref())
         }
+        Command::Check { file } => cmd::check::run(file),
         Command::Bench { only, budget } => cmd::bench::run(only.as_deref(), *budget),
     }
 }
@@ -173,7 +180,9 @@ fn main() {
             } else {
                 write!(so, "{}", out.text)
             };
-            if r.is_err() {
+            let missed = matches!(cli.cmd, Command::Check { .. })
+                && out.json["missed"].as_array().is_some_and(|m| !m.is_empty());
+            if r.is_err() || missed {
                 1
             } else {
                 0

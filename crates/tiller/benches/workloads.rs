@@ -36,6 +36,8 @@ fn main() {
     for r in [
         tiller::bench::bench_closed_loop(2.0),
         tiller::bench::bench_monte_carlo(2.0),
+        tiller::bench::bench_nonlinear(2.0, false),
+        tiller::bench::bench_nonlinear(2.0, true),
     ] {
         println!(
             "closed loop, n = {}, m = {}, p = {}, {} samples x {} runs: median {:.2} ms, min {:.2} ms, {} reps",

@@ -277,3 +277,36 @@ pub fn bench_monte_carlo(budget_s: f64) -> SimRow {
         timing,
     }
 }
+
+/// The nonlinear workload: the nonlinear CyberShip I dynamics (x_g = 0.04 m, full Coriolis,
+/// three states ν; `kinematics` adds η = [x, y, ψ]) integrated by RK4 for 10⁵ steps of
+/// 10 ms under constant forces.
+pub fn bench_nonlinear(budget_s: f64, kinematics: bool) -> SimRow {
+    use crate::sim::ode::{rk4_step, Plant, Workspace};
+    let ship = crate::plants::Fossen3Dof::cybership1(0.04)
+        .nonlinear(kinematics)
+        .expect("the CyberShip I parameters are valid");
+    let steps = 100_000;
+    let tau = [2.0, 0.5, 0.2];
+    let mut w = Workspace::new(ship.n());
+    let timing = time(
+        || {
+            let mut x = [0.0; 6];
+            let x = &mut x[..ship.n()];
+            for _ in 0..steps {
+                rk4_step(&ship, x, &tau, 0.01, &mut w);
+            }
+            std::hint::black_box(x);
+        },
+        budget_s,
+        200,
+    );
+    SimRow {
+        n: ship.n(),
+        m: 3,
+        p: 3,
+        steps,
+        runs: 1,
+        timing,
+    }
+}

@@ -5,6 +5,8 @@
 //! reference r(k) go to the controller, which returns u(k); then
 //! x(k+1) = A x(k) + B u(k). The loop allocates nothing: the trace is sized up front.
 
+pub mod ode;
+
 use crate::error::ModelError;
 use crate::lti::StateSpace;
 use crate::rng::Rng;
@@ -270,15 +272,12 @@ struct Prepared {
     ts: f64,
 }
 
-fn prepare(
-    plant: &StateSpace,
+/// The controller, the initial state and the references against a plant of (n, m, p).
+fn check_sizes(
+    (n, m, p): (usize, usize, usize),
     ctrl: &dyn Controller<f64>,
     sc: &Scenario,
-) -> Result<Prepared, ModelError> {
-    let ts = plant.ts().ok_or_else(|| {
-        ModelError::Unsupported("closed_loop needs a discrete plant (discretise it first)".into())
-    })?;
-    let (n, m, p) = (plant.n(), plant.m(), plant.p());
+) -> Result<(), ModelError> {
     let nr = ctrl.n_references();
     let want_meas = match sc.feedback {
         Feedback::Output => p,
@@ -298,15 +297,55 @@ fn prepare(
             sc.x0.len()
         )));
     }
-    if (0..p).any(|i| (0..m).any(|j| plant.d()[(i, j)] != 0.0)) {
-        return Err(ModelError::Unsupported(
-            "closed_loop: the plant has a direct feedthrough D != 0 (an algebraic loop with the controller); not supported yet".into(),
-        ));
-    }
     if sc.refs.points.iter().any(|(_, r)| r.len() != nr) {
         return Err(ModelError::Unsupported(format!(
             "the references have the wrong length: the controller reads {nr}"
         )));
+    }
+    Ok(())
+}
+
+/// One controller sample at t: the reference, the control from the measurement, the
+/// divergence check and the sink. False when x, y or u is not finite (nothing recorded).
+#[allow(clippy::too_many_arguments)]
+fn control_sample<S: Sink + ?Sized>(
+    t: f64,
+    sc: &Scenario,
+    ctrl: &mut dyn Controller<f64>,
+    x: &[f64],
+    y: &[f64],
+    r: &mut [f64],
+    u: &mut [f64],
+    sink: &mut S,
+) -> bool {
+    sc.refs.fill(t, r);
+    let meas: &[f64] = match sc.feedback {
+        Feedback::Output => y,
+        Feedback::State => x,
+    };
+    ctrl.step(meas, r, u);
+    let finite = |v: &[f64]| v.iter().all(|e| e.is_finite());
+    if !(finite(x) && finite(y) && finite(u)) {
+        return false;
+    }
+    sink.sample(t, r, y, u, x);
+    true
+}
+
+fn prepare(
+    plant: &StateSpace,
+    ctrl: &dyn Controller<f64>,
+    sc: &Scenario,
+) -> Result<Prepared, ModelError> {
+    let ts = plant.ts().ok_or_else(|| {
+        ModelError::Unsupported("closed_loop needs a discrete plant (discretise it first)".into())
+    })?;
+    let (n, m, p) = (plant.n(), plant.m(), plant.p());
+    check_sizes((n, m, p), ctrl, sc)?;
+    if (0..p).any(|i| (0..m).any(|j| plant.d()[(i, j)] != 0.0)) {
+        return Err(ModelError::Unsupported(
+            "closed_loop: the plant has a direct feedthrough D != 0 (an algebraic loop with the controller); not supported yet".into(),
+        ));
     }
     let rm = |a: faer::MatRef<f64>| crate::design::row_major(a);
     let (g, lw, lv, q) = match &sc.noise {
@@ -390,20 +429,12 @@ pub fn simulate<S: Sink + ?Sized>(
             zv.iter_mut().for_each(|v| *v = rng.normal());
             matvec_add(&pr.lv, &zv, &mut y);
         }
-        sc.refs.fill(t, &mut r);
-        let meas: &[f64] = match sc.feedback {
-            Feedback::Output => &y,
-            Feedback::State => &x,
-        };
-        ctrl.step(meas, &r, &mut u);
-        let finite = |v: &[f64]| v.iter().all(|e| e.is_finite());
-        if !(finite(&x) && finite(&y) && finite(&u)) {
+        if !control_sample(t, sc, ctrl, &x, &y, &mut r, &mut u, sink) {
             return Ok(Outcome {
                 steps: k,
                 diverged_at: Some(k),
             });
         }
-        sink.sample(t, &r, &y, &u, &x);
         matvec(&pr.a, &x, &mut xn);
         matvec_add(&pr.b, &u, &mut xn);
         if let Some(rng) = rng.as_mut() {
@@ -530,5 +561,57 @@ pub fn monte_carlo(
         runs: runs_ok,
         mean,
         std,
+    })
+}
+
+/// Closed loop of a continuous plant ([`ode::Plant`]) with a controller sampled every `ts`:
+/// at t = k·Ts the controller reads y(k) = h(x(k)) (or x(k)) and r(k) and writes u(k), which
+/// is held while the plant is integrated to t = (k+1)·Ts by `how`. The same time convention,
+/// sinks and divergence handling as [`simulate`]; noise is not supported yet for continuous
+/// plants.
+pub fn simulate_continuous<S: Sink + ?Sized>(
+    plant: &dyn ode::Plant,
+    ctrl: &mut dyn Controller<f64>,
+    sc: &Scenario,
+    ts: f64,
+    how: ode::Integrator,
+    sink: &mut S,
+) -> Result<Outcome, ModelError> {
+    let (n, m, p) = (plant.n(), plant.m(), plant.p());
+    if !(ts.is_finite() && ts > 0.0) {
+        return Err(ModelError::BadParameter(format!(
+            "the sample time must be positive and finite, got {ts}"
+        )));
+    }
+    check_sizes((n, m, p), ctrl, sc)?;
+    let nr = ctrl.n_references();
+    if sc.noise.is_some() {
+        return Err(ModelError::Unsupported(
+            "noise with a continuous plant is not supported yet".into(),
+        ));
+    }
+    let mut w = ode::Workspace::new(n);
+    let mut x = sc.x0.clone();
+    let (mut y, mut r, mut u) = (vec![0.0; p], vec![0.0; nr], vec![0.0; m]);
+    for k in 0..sc.n_steps {
+        let t = k as f64 * ts;
+        plant.output(&x, &mut y);
+        if !control_sample(t, sc, ctrl, &x, &y, &mut r, &mut u, sink) {
+            return Ok(Outcome {
+                steps: k,
+                diverged_at: Some(k),
+            });
+        }
+        if ode::advance(plant, &mut x, &u, ts, how, &mut w).is_err() {
+            // The integrator gave up inside this period: the run stops at the next sample.
+            return Ok(Outcome {
+                steps: k + 1,
+                diverged_at: Some(k + 1),
+            });
+        }
+    }
+    Ok(Outcome {
+        steps: sc.n_steps,
+        diverged_at: None,
     })
 }

@@ -7,7 +7,7 @@ use serde_json::{json, Map, Value};
 use std::fmt::Write;
 
 /// Workload names, in run order.
-pub const WORKLOADS: &[&str] = &["c2d", "dare", "sim"];
+pub const WORKLOADS: &[&str] = &["c2d", "dare", "sim", "nonlinear"];
 
 /// Runs every workload, or only `only`.
 pub fn run(only: Option<&str>, budget: f64) -> Result<Output, CliError> {
@@ -110,6 +110,32 @@ pub fn run(only: Option<&str>, budget: f64) -> Result<Output, CliError> {
             arr.push(json!({"n": r.n, "m": r.m, "p": r.p, "steps": r.steps, "runs": r.runs, "median_s": out::num(r.timing.median_s), "min_s": out::num(r.timing.min_s), "reps": r.timing.reps}));
         }
         json.insert("sim".into(), Value::Array(arr));
+    }
+    if only.is_none_or(|o| o == "nonlinear") {
+        let _ = writeln!(
+            t,
+            "nonlinear (CyberShip I, full Coriolis, RK4, 1e5 steps of 10 ms; n = 6 adds the kinematics)"
+        );
+        let _ = writeln!(
+            t,
+            "{:>6} {:>9} {:>14} {:>14} {:>7}",
+            "n", "steps", "median (ms)", "min (ms)", "reps"
+        );
+        let mut arr = Vec::new();
+        for kin in [false, true] {
+            let r = tiller::bench::bench_nonlinear(budget, kin);
+            let _ = writeln!(
+                t,
+                "{:>6} {:>9} {:>14.3} {:>14.3} {:>7}",
+                r.n,
+                r.steps,
+                r.timing.median_s * 1e3,
+                r.timing.min_s * 1e3,
+                r.timing.reps
+            );
+            arr.push(json!({"n": r.n, "m": r.m, "p": r.p, "steps": r.steps, "median_s": out::num(r.timing.median_s), "min_s": out::num(r.timing.min_s), "reps": r.timing.reps}));
+        }
+        json.insert("nonlinear".into(), Value::Array(arr));
     }
     Ok(Output {
         json: Value::Object(json),

@@ -3,6 +3,7 @@
 
 pub mod analyze;
 pub mod bench;
+pub mod check;
 pub mod convert;
 pub mod design;
 pub mod riccati;

@@ -151,3 +151,116 @@ impl Fossen3Dof {
         )
     }
 }
+
+/// The nonlinear 3-DoF model M ν̇ + C(ν) ν + D ν + D_n(ν) ν = τ as a continuous
+/// [`crate::sim::ode::Plant`], with the full rigid-body and added-mass Coriolis matrices
+/// (Fossen, Handbook of Marine Craft Hydrodynamics and Motion Control, 2011, §6.5 and §7.1):
+///
+/// C_RB(ν) = [[0, 0, −m(x_g r + v)], [0, 0, m u], [m(x_g r + v), −m u, 0]],
+/// C_A(ν) = [[0, 0, Y_v̇ v + ½(N_v̇ + Y_ṙ) r], [0, 0, −X_u̇ u], [−Y_v̇ v − ½(N_v̇ + Y_ṙ) r, X_u̇ u, 0]],
+///
+/// and optional quadratic damping D_n(ν) = −diag(X_|u|u |u|, Y_|v|v |v|, N_|r|r |r|). The
+/// USV thesis's eq. (3.2) drops the m x_g r term of C_RB (exact only for x_g = 0); it is kept
+/// here. C(ν)ν and D_n(ν)ν are quadratic in ν, so the linearisation at ν = 0 is
+/// [`Fossen3Dof::linear_model`]. With kinematics the state is [u, v, r, x, y, ψ] and
+/// η̇ = R(ψ) ν; the outputs are always ν.
+#[derive(Clone, Debug)]
+pub struct Fossen3DofNonlinear {
+    p: Fossen3Dof,
+    minv: [[f64; 3]; 3],
+    /// Quadratic damping X_|u|u, Y_|v|v, N_|r|r (≤ 0 by the sign convention; 0 = none).
+    pub quadratic: [f64; 3],
+    kinematics: bool,
+}
+
+impl Fossen3Dof {
+    /// The nonlinear model (no quadratic damping; see [`Fossen3DofNonlinear::with_quadratic_damping`]).
+    ///
+    /// ```
+    /// use tiller::plants::Fossen3Dof;
+    /// use tiller::sim::ode::Plant;
+    /// let ship = Fossen3Dof::cybership1(0.04).nonlinear(false).unwrap();
+    /// let mut dx = [0.0; 3];
+    /// ship.deriv(&[0.0; 3], &[1.0, 0.0, 0.0], &mut dx); // pure surge force from rest
+    /// assert!((dx[0] - 1.0 / 19.0).abs() < 1e-12 && dx[1] == 0.0);
+    /// ```
+    pub fn nonlinear(&self, kinematics: bool) -> Result<Fossen3DofNonlinear> {
+        self.validate()?;
+        let mi = linalg::inv(self.mass_matrix().as_ref(), "the mass matrix M")?;
+        Ok(Fossen3DofNonlinear {
+            p: self.clone(),
+            minv: std::array::from_fn(|i| std::array::from_fn(|j| mi[(i, j)])),
+            quadratic: [0.0; 3],
+            kinematics,
+        })
+    }
+}
+
+impl Fossen3DofNonlinear {
+    /// Adds quadratic damping X_|u|u, Y_|v|v, N_|r|r (finite, ≤ 0: damping opposes motion).
+    pub fn with_quadratic_damping(mut self, d: [f64; 3]) -> Result<Self> {
+        if d.iter().any(|v| !v.is_finite() || *v > 0.0) {
+            return Err(ModelError::BadParameter(format!(
+                "fossen3dof: quadratic damping X_|u|u, Y_|v|v, N_|r|r must be finite and <= 0, got {d:?}"
+            )));
+        }
+        self.quadratic = d;
+        Ok(self)
+    }
+
+    /// C(ν)ν + D ν + D_n(ν)ν: everything but M ν̇ and τ.
+    fn forces(&self, nu: [f64; 3]) -> [f64; 3] {
+        let p = &self.p;
+        let [u, v, r] = nu;
+        let a = 0.5 * (p.n_vdot + p.y_rdot);
+        let mg = p.m * (p.xg * r + v);
+        // C_RB ν and C_A ν.
+        let c = [
+            -mg * r + (p.y_vdot * v + a * r) * r,
+            p.m * u * r - p.x_udot * u * r,
+            mg * u - p.m * u * v + (-p.y_vdot * v - a * r) * u + p.x_udot * u * v,
+        ];
+        let d = [-p.x_u * u, -p.y_v * v - p.y_r * r, -p.n_v * v - p.n_r * r];
+        let q = self.quadratic;
+        let dn = [
+            -q[0] * u.abs() * u,
+            -q[1] * v.abs() * v,
+            -q[2] * r.abs() * r,
+        ];
+        std::array::from_fn(|i| c[i] + d[i] + dn[i])
+    }
+}
+
+impl crate::sim::ode::Plant for Fossen3DofNonlinear {
+    fn n(&self) -> usize {
+        if self.kinematics {
+            6
+        } else {
+            3
+        }
+    }
+    fn m(&self) -> usize {
+        3
+    }
+    fn p(&self) -> usize {
+        3
+    }
+    #[inline]
+    fn deriv(&self, x: &[f64], tau: &[f64], dx: &mut [f64]) {
+        let nu = [x[0], x[1], x[2]];
+        let f = self.forces(nu);
+        let g = [tau[0] - f[0], tau[1] - f[1], tau[2] - f[2]];
+        for (d, row) in dx.iter_mut().zip(&self.minv) {
+            *d = row[0] * g[0] + row[1] * g[1] + row[2] * g[2];
+        }
+        if self.kinematics {
+            let (s, c) = x[5].sin_cos();
+            dx[3] = c * nu[0] - s * nu[1];
+            dx[4] = s * nu[0] + c * nu[1];
+            dx[5] = nu[2];
+        }
+    }
+    fn output(&self, x: &[f64], y: &mut [f64]) {
+        y.copy_from_slice(&x[..3]);
+    }
+}

@@ -3,5 +3,5 @@
 mod fossen3dof;
 mod helicopter;
 
-pub use fossen3dof::Fossen3Dof;
+pub use fossen3dof::{Fossen3Dof, Fossen3DofNonlinear};
 pub use helicopter::{helicopter, Helicopter};

@@ -130,9 +130,9 @@ pub(super) fn care_schur(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>) -> Result<Mat
 
 /// The intermediate matrices of Laub's method, for teaching and reports (the USV
 /// thesis's appendix A). Schur vectors are unique only up to a unitary change of basis
-/// inside the invariant subspace, so `u11`, `u21` are given in one real orthonormal basis
-/// of the stable subspace (from the SVD of [Re U_s, Im U_s]); X = U₂₁U₁₁⁻¹ does not depend
-/// on that choice.
+/// inside the invariant subspace, so `u11`, `u21` are given in the canonical real
+/// orthonormal basis [I; X] R⁻¹ of the stable subspace (R upper triangular with a positive
+/// diagonal, RᵀR = I + XᵀX): unique, and X = U₂₁U₁₁⁻¹ as always.
 #[derive(Clone, Debug)]
 pub struct LaubSteps {
     /// G = B R⁻¹ Bᵀ.
@@ -217,21 +217,25 @@ fn steps(
         )?;
         (h, r)
     };
-    // Real orthonormal basis of span(U_s): left singular vectors of [Re U_s, Im U_s].
-    let us = sch.u.submatrix(0, 0, 2 * n, n);
-    let stacked = Mat::from_fn(2 * n, 2 * n, |i, j| {
-        if j < n {
-            us[(i, j)].re
-        } else {
-            us[(i, j - n)].im
-        }
-    });
-    let basis = linalg::range_basis(stacked.as_ref(), 1e-8).map_err(RiccatiError::Model)?;
-    let basis = basis
-        .submatrix(0, 0, 2 * n, n.min(basis.ncols()))
-        .to_owned();
-    let u11 = basis.submatrix(0, 0, n, basis.ncols()).to_owned();
-    let u21 = basis.submatrix(n, 0, n, basis.ncols()).to_owned();
+    // The stable subspace is range([I; X]). Its orthonormal basis [I; X] R⁻¹ with R upper
+    // triangular with a positive diagonal (the Q of a QR factorisation of [I; X]; RᵀR =
+    // I + XᵀX) is unique, so U11, U21 and S11 do not depend on how the Schur form was
+    // computed.
+    let xs = super::sym(x.as_ref());
+    let gram = Mat::<f64>::identity(n, n) + xs.transpose() * &xs;
+    let llt = gram
+        .llt(faer::Side::Lower)
+        .map_err(|_| RiccatiError::Singular("I + X'X is not positive definite".into()))?;
+    // R⁻¹ = L⁻ᵀ.
+    let rinv = llt
+        .L()
+        .transpose()
+        .to_owned()
+        .partial_piv_lu()
+        .solve(Mat::<f64>::identity(n, n).as_ref());
+    let u11 = rinv.clone();
+    let u21 = &xs * &rinv;
+    let basis = linalg::vcat(u11.as_ref(), u21.as_ref());
     let s11 = basis.transpose() * &z * &basis;
     Ok(LaubSteps {
         g: red.g,

@@ -1,0 +1,301 @@
+//! `tiller check FILE`: runs the file's analysis, design and simulation and holds every
+//! `[expected]` key tiller computes against the published value.
+//!
+//! A key holds when every entry satisfies |got − want| ≤ abs + rel·|want| (defaults
+//! rel = 1e-3, abs = 1e-9; `[expected.tolerance] key = { rel = .., abs = .. }` per key).
+//! Two more tables state a paper's conventions instead of bending tiller to them:
+//! `[expected.offset] key = x` compares want with got + x (the USV thesis reports y(k) at
+//! t = (k+1)·Ts, so its times are tiller's plus 0.1 s), and `[expected.map] key = { key =
+//! "tiller_key", scale = s }` compares want with s·got of another key (a matrix printed
+//! ×10³). Keys tiller does not compute are listed as unchecked, never passed.
+
+use super::design::design_doc;
+use super::Output;
+use crate::error::CliError;
+use crate::file::{parse_model, Doc, Model, Node, Table};
+use crate::output as out;
+use serde_json::{json, Map, Value};
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// Everything tiller computes for a file, by the key names `[expected]` uses.
+fn computed(path: &Path, doc: &Doc) -> Result<Map<String, Value>, CliError> {
+    let mut got = Map::new();
+    let a = super::analyze::run(path)?.json;
+    for k in ["poles", "dcgain", "ctrb_rank", "obsv_rank", "stable"] {
+        if let Some(v) = a.get(k) {
+            got.insert(k.into(), v.clone());
+        }
+    }
+    let spec = parse_model(doc)?;
+    let ss_of = |m: &Model| m.to_ss().ok();
+    if let Some(s) = ss_of(&spec.model) {
+        if s.ts().is_some() {
+            got.insert("ad".into(), out::mat(s.a()));
+            got.insert("bd".into(), out::mat(s.b()));
+        }
+    }
+    let continuous = spec.continuous.as_ref().or(match spec.model.domain().ts() {
+        None => Some(&spec.model),
+        Some(_) => None,
+    });
+    if let Some(c) = continuous {
+        if let Some(s) = ss_of(c) {
+            got.insert("a_c".into(), out::mat(s.a()));
+            got.insert("b_c".into(), out::mat(s.b()));
+            if let Ok(g) = tiller::lti::ss2tf(&s) {
+                got.insert("tf_num".into(), out::grid(&g.nums()));
+                got.insert("tf_den".into(), out::grid(&g.dens()));
+            }
+        }
+    }
+    if doc.root.contains_key("design") {
+        let d = design_doc(doc)?;
+        if let Value::Object(m) = d.json() {
+            for (k, v) in m {
+                if k != "reports" {
+                    got.insert(k, v);
+                }
+            }
+        }
+        if doc.root.contains_key("simulation") {
+            let sim = super::simulate::run(path, None, None)?.json;
+            let idx = &sim["indices"];
+            for (want, have) in [
+                ("j_ise", "ise"),
+                ("j_isu", "isu"),
+                ("var_e", "var_e"),
+                ("var_u", "var_u"),
+                ("iae", "iae"),
+                ("itae", "itae"),
+            ] {
+                got.insert(want.into(), idx[have].clone());
+            }
+            if let Value::Array(si) = &sim["step_info"] {
+                for k in [
+                    "rise_time",
+                    "settling_time",
+                    "overshoot",
+                    "undershoot",
+                    "peak",
+                    "peak_time",
+                    "steady_state_error",
+                ] {
+                    got.insert(
+                        k.into(),
+                        Value::Array(si.iter().map(|o| o[k].clone()).collect()),
+                    );
+                }
+            }
+            if let Value::Array(reg) = &sim["regulation"] {
+                got.insert("regulation".into(), Value::Array(reg.clone()));
+                for (name, v) in d.model.state_names().iter().zip(reg) {
+                    got.insert(format!("settling_{name}"), v.clone());
+                }
+            }
+        }
+    }
+    Ok(got)
+}
+
+/// The numbers of a value, flattened, with its shape; `None` when it holds a non-number.
+fn flatten(v: &Value, shape: &mut Vec<usize>, out: &mut Vec<f64>, depth: usize) -> Option<()> {
+    match v {
+        Value::Number(n) => {
+            out.push(n.as_f64()?);
+            Some(())
+        }
+        Value::Array(items) => {
+            if shape.len() <= depth {
+                shape.push(items.len());
+            }
+            for it in items {
+                flatten(it, shape, out, depth + 1)?;
+            }
+            Some(())
+        }
+        _ => None,
+    }
+}
+
+fn node_json(n: &Node) -> Value {
+    match n {
+        Node::Null => Value::Null,
+        Node::Bool(b) => json!(b),
+        Node::Num(x) => out::num(*x),
+        Node::Str(s) => json!(s),
+        Node::Arr(a) => Value::Array(a.iter().map(node_json).collect()),
+        Node::Table(t) => Value::Object(t.iter().map(|(k, v)| (k.clone(), node_json(v))).collect()),
+    }
+}
+
+/// One comparison.
+struct Row {
+    key: String,
+    status: &'static str,
+    worst: Option<f64>,
+    note: String,
+}
+
+/// Runs the command.
+pub fn run(path: &Path) -> Result<Output, CliError> {
+    let doc = Doc::load(path)?;
+    let exp = doc.table("expected")?.ok_or_else(|| {
+        doc.err(
+            "expected",
+            "missing: the file has no [expected] table to check",
+        )
+    })?;
+    let expt = Table::new(&doc, "expected", exp);
+    let sub = |name: &str| -> Result<BTreeMap<String, Node>, CliError> {
+        Ok(expt
+            .table(name)?
+            .map(|t| t.raw().clone())
+            .unwrap_or_default())
+    };
+    let (tol, offset, map) = (sub("tolerance")?, sub("offset")?, sub("map")?);
+    let got = computed(path, &doc)?;
+    let mut rows = Vec::new();
+    for (key, want) in exp {
+        if matches!(key.as_str(), "tolerance" | "offset" | "map") {
+            continue;
+        }
+        // Which tiller key, scaled how.
+        let (src, scale) = match map.get(key) {
+            Some(Node::Table(t)) => {
+                let tt = Table::new(&doc, &format!("expected.map.{key}"), t);
+                tt.only(&["key", "scale"])?;
+                let Some(Node::Str(s)) = t.get("key") else {
+                    return Err(tt.err("key", "missing: the tiller key to compare with"));
+                };
+                (s.clone(), tt.number("scale")?.unwrap_or(1.0))
+            }
+            Some(_) => {
+                return Err(doc.err(
+                    &format!("expected.map.{key}"),
+                    "must be a table { key = .., scale = .. }",
+                ))
+            }
+            None => (key.clone(), 1.0),
+        };
+        let Some(g) = got.get(&src) else {
+            rows.push(Row {
+                key: key.clone(),
+                status: "unchecked",
+                worst: None,
+                note: "not computed by tiller".into(),
+            });
+            continue;
+        };
+        let (rel, abs) = match tol.get(key) {
+            None => (1e-3, 1e-9),
+            Some(Node::Table(t)) => {
+                let tt = Table::new(&doc, &format!("expected.tolerance.{key}"), t);
+                tt.only(&["rel", "abs"])?;
+                (
+                    tt.number("rel")?.unwrap_or(1e-3),
+                    tt.number("abs")?.unwrap_or(1e-9),
+                )
+            }
+            Some(_) => {
+                return Err(doc.err(
+                    &format!("expected.tolerance.{key}"),
+                    "must be a table { rel = .., abs = .. }",
+                ))
+            }
+        };
+        let off = match offset.get(key) {
+            None => 0.0,
+            Some(Node::Num(x)) => *x,
+            Some(_) => return Err(doc.err(&format!("expected.offset.{key}"), "must be a number")),
+        };
+        let wj = node_json(want);
+        let (mut ws, mut wv, mut gs, mut gv) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let numeric = flatten(&wj, &mut ws, &mut wv, 0).is_some();
+        if !numeric {
+            rows.push(Row {
+                key: key.clone(),
+                status: "unchecked",
+                worst: None,
+                note: "not a number or array of numbers".into(),
+            });
+            continue;
+        }
+        if flatten(g, &mut gs, &mut gv, 0).is_none() {
+            rows.push(Row {
+                key: key.clone(),
+                status: "miss",
+                worst: None,
+                note: format!("tiller's value is not numeric: {g}"),
+            });
+            continue;
+        }
+        // A scalar is the same as a one-element array.
+        let same_shape = ws == gs || (wv.len() == 1 && gv.len() == 1);
+        if !same_shape || wv.len() != gv.len() {
+            rows.push(Row {
+                key: key.clone(),
+                status: "miss",
+                worst: None,
+                note: format!("shape {ws:?}, tiller's is {gs:?}"),
+            });
+            continue;
+        }
+        let mut worst: f64 = 0.0;
+        let mut ok = true;
+        for (w, g) in wv.iter().zip(&gv) {
+            let g = scale * g + off;
+            let err = (g - w).abs();
+            if err.is_nan() || err > abs + rel * w.abs() {
+                ok = false;
+            }
+            worst = worst.max(if err.is_nan() { f64::INFINITY } else { err });
+        }
+        let mut note = format!("rel {rel:e}, abs {abs:e}");
+        if scale != 1.0 {
+            let _ = write!(note, "; {scale} x tiller's {src}");
+        } else if src != *key {
+            let _ = write!(note, "; tiller's {src}");
+        }
+        if off != 0.0 {
+            let _ = write!(note, "; offset {off}");
+        }
+        rows.push(Row {
+            key: key.clone(),
+            status: if ok { "match" } else { "miss" },
+            worst: Some(worst),
+            note,
+        });
+    }
+    let count = |s: &str| rows.iter().filter(|r| r.status == s).count();
+    let (matched, missed, unchecked) = (count("match"), count("miss"), count("unchecked"));
+    let mut text = format!(
+        "{}: {matched} match, {missed} miss, {unchecked} unchecked\n\n",
+        doc.file
+    );
+    let _ = writeln!(
+        text,
+        "{:<22} {:<10} {:>12}  tolerance / note",
+        "key", "status", "max |err|"
+    );
+    for r in &rows {
+        let _ = writeln!(
+            text,
+            "{:<22} {:<10} {:>12}  {}",
+            r.key,
+            r.status,
+            r.worst.map_or("-".into(), |w| format!("{w:.3e}")),
+            r.note
+        );
+    }
+    let json = json!({
+        "file": doc.file,
+        "matched": matched,
+        "missed": rows.iter().filter(|r| r.status == "miss").map(|r| r.key.clone()).collect::<Vec<_>>(),
+        "unchecked": rows.iter().filter(|r| r.status == "unchecked").map(|r| r.key.clone()).collect::<Vec<_>>(),
+        "results": rows.iter().map(|r| json!({"key": r.key, "status": r.status, "max_abs_err": r.worst.map_or(Value::Null, out::num), "note": r.note})).collect::<Vec<_>>(),
+    });
+    // A miss is reported in the output; the binary exits 1 when `missed` is not empty.
+    Ok(Output { json, text })
+}
