@@ -59,8 +59,9 @@ fn computed(path: &Path, doc: &Doc) -> Result<Map<String, Value>, CliError> {
                 }
             }
         }
+        let states = d.model.state_names().to_vec();
         if doc.root.contains_key("simulation") {
-            let sim = super::simulate::run(path, None, None)?.json;
+            let sim = super::simulate::run_designed(doc, d, None, None)?.json;
             let idx = &sim["indices"];
             for (want, have) in [
                 ("j_ise", "ise"),
@@ -90,7 +91,7 @@ fn computed(path: &Path, doc: &Doc) -> Result<Map<String, Value>, CliError> {
             }
             if let Value::Array(reg) = &sim["regulation"] {
                 got.insert("regulation".into(), Value::Array(reg.clone()));
-                for (name, v) in d.model.state_names().iter().zip(reg) {
+                for (name, v) in states.iter().zip(reg) {
                     got.insert(format!("settling_{name}"), v.clone());
                 }
             }

@@ -158,11 +158,21 @@ pub fn run(
 ) -> Result<Output, CliError> {
     let doc = Doc::load(path)?;
     let designed = design_doc(&doc)?;
+    run_designed(&doc, designed, csv_path, plot_path)
+}
+
+/// The simulation of an already loaded and designed file (`tiller check` reuses both).
+pub fn run_designed(
+    doc: &Doc,
+    designed: super::design::Designed,
+    csv_path: Option<&Path>,
+    plot_path: Option<&Path>,
+) -> Result<Output, CliError> {
     let (design_json, design_text) = (designed.json(), designed.text(&doc.file));
     let st = doc
         .table("simulation")?
         .ok_or_else(|| doc.err("simulation", "missing: the file needs a [simulation] table"))?;
-    let t = Table::new(&doc, "simulation", st);
+    let t = Table::new(doc, "simulation", st);
     for k in LATER {
         if t.has(k) {
             return Err(t.err(
@@ -228,7 +238,7 @@ pub fn run(
     let steps = Steps::new(refs.clone(), nr)
         .map_err(|e| CliError::model(&doc.file, "simulation.references", e))?;
     let noise = if noisy {
-        Some(model_noise(&doc, &designed.spec, sys.n(), sys.p(), seed)?)
+        Some(model_noise(doc, &designed.spec, sys.n(), sys.p(), seed)?)
     } else {
         None
     };
@@ -271,7 +281,7 @@ pub fn run(
     let mc = if runs > 1 {
         // Each run re-creates the controller from the same (deterministic) design.
         let make = || -> Box<dyn tiller_core::Controller<f64>> {
-            design_doc(&doc)
+            design_doc(doc)
                 .ok()
                 .and_then(|d| d.runtime)
                 .map(|(c, _)| c)
