@@ -1175,6 +1175,34 @@ fn simulate_bad_input() {
     assert_eq!(kept.lines().count(), 2, "{kept}");
     let _ = std::fs::remove_file(csv);
     fails(
+        "order.toml",
+        &format!("{head}[simulation]\nt_final = 1\nreferences = [{{ t = 0.5, r = [1] }}, {{ t = 0.2, r = [2] }}]\n"),
+        &["simulate"],
+        2,
+        "simulation.references[1].t: times must increase: 0.2 follows 0.5",
+    );
+    fails(
+        "sat.toml",
+        &format!("{head}[simulation]\nt_final = 1\nsaturation = {{ min = [1], max = [0] }}\n"),
+        &["simulate"],
+        2,
+        "simulation.saturation: saturation min[0] = 1 exceeds max[0] = 0",
+    );
+    fails(
+        "satkey.toml",
+        &format!("{head}[simulation]\nt_final = 1\nsaturation = {{ maximum = [1] }}\n"),
+        &["simulate"],
+        2,
+        "simulation.saturation.maximum: unknown key",
+    );
+    fails(
+        "dist.toml",
+        &format!("{head}[simulation]\nt_final = 1\ndisturbances = [{{ t = 0.5, d = [1, 2] }}]\n"),
+        &["simulate"],
+        2,
+        "simulation.disturbances[0].d: has 2 values, the plant has 1 inputs",
+    );
+    fails(
         "x0.toml",
         &format!("{head}[simulation]\nt_final = 1\ninitial_state = [1]\n"),
         &["simulate"],
@@ -1201,6 +1229,32 @@ fn simulate_bad_input() {
         "sim_ok.toml",
         &format!("{head}[simulation]\nt_final = 60\nreferences = [{{ t = 0, r = [1] }}]\n"),
     );
+    let lim = bad(
+        "sim_sat.toml",
+        &format!("{head}[simulation]\nt_final = 60\nreferences = [{{ t = 0, r = [1] }}]\nsaturation = {{ min = [-0.05], max = [0.05], rate = [0.01] }}\ndisturbances = [{{ t = 30, d = [0.01] }}]\n"),
+    );
+    let csv = std::env::temp_dir().join(format!("tiller-sat-{}.csv", std::process::id()));
+    let r = tiller(&[
+        "simulate",
+        lim.to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let u: Vec<f64> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(3).unwrap().parse().unwrap())
+        .collect();
+    assert!(
+        u.iter().all(|v| v.abs() <= 0.05 + 1e-15),
+        "the CSV holds the applied control"
+    );
+    assert!(u
+        .windows(2)
+        .all(|w| (w[1] - w[0]).abs() <= 0.01 * 0.1 + 1e-15));
+    let _ = std::fs::remove_file(csv);
     let v = json_of(&["simulate", ok.to_str().unwrap(), "--json"]);
     assert!(
         v["step_info"][0]["steady_state_error"]

@@ -212,6 +212,8 @@ pub fn bench_closed_loop(budget_s: f64) -> SimRow {
         refs: crate::sim::Steps::new(vec![(0.0, vec![1.0, -0.5])], p).expect("two references"),
         n_steps: steps,
         noise: None,
+        limits: crate::sim::Limits::none(),
+        disturbances: crate::sim::Steps::none(),
     };
     let mut rt = d.runtime();
     let timing = time(
@@ -258,6 +260,8 @@ pub fn bench_monte_carlo(budget_s: f64) -> SimRow {
             .expect("two references"),
         n_steps: steps,
         noise: Some(noise),
+        limits: crate::sim::Limits::none(),
+        disturbances: crate::sim::Steps::none(),
     };
     let make = || -> Box<dyn tiller_core::Controller<f64>> { Box::new(d.runtime()) };
     let timing = time(

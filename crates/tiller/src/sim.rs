@@ -234,8 +234,87 @@ impl Noise {
     }
 }
 
-/// A closed-loop scenario: what is measured, where it starts, the references, the length
-/// and the noise.
+/// Actuator limits between the controller and the plant: each control is clamped to
+/// [min, max] and its change per sample to rate·Ts (rate in units per second), in that
+/// order, from u(−1) = 0. The controller is not told (as with a real actuator: no
+/// anti-windup is implied); the trace records the control the plant receives.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Limits {
+    /// Lower bounds (m entries), or none.
+    pub min: Option<Vec<f64>>,
+    /// Upper bounds, or none.
+    pub max: Option<Vec<f64>>,
+    /// Largest |du/dt| per control, or none.
+    pub rate: Option<Vec<f64>>,
+}
+
+impl Limits {
+    /// No limits.
+    pub fn none() -> Limits {
+        Limits::default()
+    }
+
+    /// Checks the sizes against m controls and that min ≤ max and rate ≥ 0.
+    pub fn validate(&self, m: usize) -> Result<(), ModelError> {
+        for (name, v) in [("min", &self.min), ("max", &self.max), ("rate", &self.rate)] {
+            if let Some(v) = v {
+                if v.len() != m {
+                    return Err(ModelError::BadParameter(format!(
+                        "saturation {name} has {} entries, the plant has {m} inputs",
+                        v.len()
+                    )));
+                }
+                if let Some(i) = v.iter().position(|x| x.is_nan()) {
+                    return Err(ModelError::BadParameter(format!(
+                        "saturation {name}[{i}] is NaN"
+                    )));
+                }
+            }
+        }
+        if let (Some(lo), Some(hi)) = (&self.min, &self.max) {
+            if let Some(i) = (0..m).find(|&i| lo[i] > hi[i]) {
+                return Err(ModelError::BadParameter(format!(
+                    "saturation min[{i}] = {} exceeds max[{i}] = {}",
+                    lo[i], hi[i]
+                )));
+            }
+        }
+        if let Some(r) = &self.rate {
+            if let Some(i) = r.iter().position(|x| *x < 0.0) {
+                return Err(ModelError::BadParameter(format!(
+                    "saturation rate[{i}] = {} is negative",
+                    r[i]
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// u ← the limited control, given the previous applied one.
+    fn apply(&self, u: &mut [f64], prev: &[f64], ts: f64) {
+        for i in 0..u.len() {
+            let mut v = u[i];
+            if let Some(lo) = &self.min {
+                v = v.max(lo[i]);
+            }
+            if let Some(hi) = &self.max {
+                v = v.min(hi[i]);
+            }
+            if let Some(r) = &self.rate {
+                let step = r[i] * ts;
+                v = v.clamp(prev[i] - step, prev[i] + step);
+            }
+            u[i] = v;
+        }
+    }
+
+    fn is_none(&self) -> bool {
+        self.min.is_none() && self.max.is_none() && self.rate.is_none()
+    }
+}
+
+/// A closed-loop scenario: what is measured, where it starts, the references, the length,
+/// the noise, the actuator limits and additive input disturbances.
 #[derive(Clone, Debug)]
 pub struct Scenario {
     /// What the controller reads.
@@ -248,6 +327,11 @@ pub struct Scenario {
     pub n_steps: usize,
     /// Noise, or none (a nominal run).
     pub noise: Option<Noise>,
+    /// Actuator limits (none by default).
+    pub limits: Limits,
+    /// A piecewise-constant disturbance d(k) added to the plant input after the limits:
+    /// the plant receives u(k) + d(k) (m entries per step; [`Steps::none`] for none).
+    pub disturbances: Steps,
 }
 
 /// How a run ended.
@@ -302,33 +386,74 @@ fn check_sizes(
             "the references have the wrong length: the controller reads {nr}"
         )));
     }
+    if let Some(i) = sc
+        .disturbances
+        .points
+        .iter()
+        .position(|(_, d)| d.len() != m)
+    {
+        return Err(ModelError::Unsupported(format!(
+            "disturbance {i} has {} values, the plant has {m} inputs",
+            sc.disturbances.points[i].1.len()
+        )));
+    }
+    sc.limits.validate(m)?;
     Ok(())
 }
 
+/// Per-sample buffers of a loop: reference, control (as applied), previous applied
+/// control, disturbance and the plant input u + d.
+struct Signals {
+    r: Vec<f64>,
+    u: Vec<f64>,
+    u_prev: Vec<f64>,
+    d: Vec<f64>,
+    input: Vec<f64>,
+}
+
+impl Signals {
+    fn new(nr: usize, m: usize) -> Signals {
+        Signals {
+            r: vec![0.0; nr],
+            u: vec![0.0; m],
+            u_prev: vec![0.0; m],
+            d: vec![0.0; m],
+            input: vec![0.0; m],
+        }
+    }
+}
+
 /// One controller sample at t: the reference, the control from the measurement, the
-/// divergence check and the sink. False when x, y or u is not finite (nothing recorded).
-#[allow(clippy::too_many_arguments)]
+/// actuator limits, the divergence check, the sink and the plant input u + d. False when
+/// x, y or u is not finite (nothing recorded).
 fn control_sample<S: Sink + ?Sized>(
     t: f64,
+    ts: f64,
     sc: &Scenario,
     ctrl: &mut dyn Controller<f64>,
-    x: &[f64],
-    y: &[f64],
-    r: &mut [f64],
-    u: &mut [f64],
+    (x, y): (&[f64], &[f64]),
+    sg: &mut Signals,
     sink: &mut S,
 ) -> bool {
-    sc.refs.fill(t, r);
+    sc.refs.fill(t, &mut sg.r);
     let meas: &[f64] = match sc.feedback {
         Feedback::Output => y,
         Feedback::State => x,
     };
-    ctrl.step(meas, r, u);
+    ctrl.step(meas, &sg.r, &mut sg.u);
     let finite = |v: &[f64]| v.iter().all(|e| e.is_finite());
-    if !(finite(x) && finite(y) && finite(u)) {
+    if !(finite(x) && finite(y) && finite(&sg.u)) {
         return false;
     }
-    sink.sample(t, r, y, u, x);
+    if !sc.limits.is_none() {
+        sc.limits.apply(&mut sg.u, &sg.u_prev, ts);
+        sg.u_prev.copy_from_slice(&sg.u);
+    }
+    sink.sample(t, &sg.r, y, &sg.u, x);
+    sc.disturbances.fill(t, &mut sg.d);
+    for ((i, u), d) in sg.input.iter_mut().zip(&sg.u).zip(&sg.d) {
+        *i = u + d;
+    }
     true
 }
 
@@ -420,7 +545,8 @@ pub fn simulate<S: Sink + ?Sized>(
     let mut rng = sc.noise.as_ref().map(|nz| Rng::new(nz.seed));
     let mut x = sc.x0.clone();
     let mut xn = vec![0.0; n];
-    let (mut y, mut r, mut u) = (vec![0.0; p], vec![0.0; nr], vec![0.0; m]);
+    let mut y = vec![0.0; p];
+    let mut sg = Signals::new(nr, m);
     let (mut z, mut w, mut zv) = (vec![0.0; pr.q], vec![0.0; pr.q], vec![0.0; p]);
     for k in 0..sc.n_steps {
         let t = k as f64 * pr.ts;
@@ -429,14 +555,14 @@ pub fn simulate<S: Sink + ?Sized>(
             zv.iter_mut().for_each(|v| *v = rng.normal());
             matvec_add(&pr.lv, &zv, &mut y);
         }
-        if !control_sample(t, sc, ctrl, &x, &y, &mut r, &mut u, sink) {
+        if !control_sample(t, pr.ts, sc, ctrl, (&x, &y), &mut sg, sink) {
             return Ok(Outcome {
                 steps: k,
                 diverged_at: Some(k),
             });
         }
         matvec(&pr.a, &x, &mut xn);
-        matvec_add(&pr.b, &u, &mut xn);
+        matvec_add(&pr.b, &sg.input, &mut xn);
         if let Some(rng) = rng.as_mut() {
             z.iter_mut().for_each(|v| *v = rng.normal());
             matvec(&pr.lw, &z, &mut w);
@@ -485,6 +611,8 @@ pub fn closed_loop(
         refs: refs.clone(),
         n_steps,
         noise: None,
+        limits: Limits::none(),
+        disturbances: Steps::none(),
     };
     let dims = (plant.n(), plant.m(), plant.p(), ctrl.n_references());
     let mut tr = Trace::with_capacity(dims, n_steps);
@@ -592,17 +720,18 @@ pub fn simulate_continuous<S: Sink + ?Sized>(
     }
     let mut w = ode::Workspace::new(n);
     let mut x = sc.x0.clone();
-    let (mut y, mut r, mut u) = (vec![0.0; p], vec![0.0; nr], vec![0.0; m]);
+    let mut y = vec![0.0; p];
+    let mut sg = Signals::new(nr, m);
     for k in 0..sc.n_steps {
         let t = k as f64 * ts;
         plant.output(&x, &mut y);
-        if !control_sample(t, sc, ctrl, &x, &y, &mut r, &mut u, sink) {
+        if !control_sample(t, ts, sc, ctrl, (&x, &y), &mut sg, sink) {
             return Ok(Outcome {
                 steps: k,
                 diverged_at: Some(k),
             });
         }
-        if ode::advance(plant, &mut x, &u, ts, how, &mut w).is_err() {
+        if ode::advance(plant, &mut x, &sg.input, ts, how, &mut w).is_err() {
             // The integrator gave up inside this period: the run stops at the next sample.
             return Ok(Outcome {
                 steps: k + 1,

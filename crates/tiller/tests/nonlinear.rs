@@ -3,7 +3,7 @@
 use tiller::discretize::{c2d, Method};
 use tiller::plants::Fossen3Dof;
 use tiller::sim::ode::{advance, Integrator, Plant, Workspace};
-use tiller::sim::{simulate, simulate_continuous, Feedback, Scenario, Steps, Trace};
+use tiller::sim::{simulate, simulate_continuous, Feedback, Limits, Scenario, Steps, Trace};
 use tiller_core::Controller;
 
 /// Piecewise-constant open-loop forces: (from t, τ) pairs, sampled like a controller.
@@ -61,6 +61,8 @@ fn open_loop(plant: &dyn Plant, scale: f64, how: Integrator, secs: f64) -> Trace
         refs: Steps::none(),
         n_steps: steps,
         noise: None,
+        limits: Limits::none(),
+        disturbances: Steps::none(),
     };
     let mut tr = Trace::with_capacity((n, 3, 3, 0), steps);
     let out = simulate_continuous(plant, &mut manoeuvre(scale, 3), &sc, 0.1, how, &mut tr).unwrap();
@@ -86,6 +88,8 @@ fn nonlinear_and_linear_responses_agree_to_first_order() {
                 refs: Steps::none(),
                 n_steps: a.len(),
                 noise: None,
+                limits: Limits::none(),
+                disturbances: Steps::none(),
             };
             let mut b = Trace::with_capacity((3, 3, 3, 0), a.len());
             simulate(&lin, &mut manoeuvre(scale, 3), &sc, &mut b).unwrap();
@@ -233,6 +237,8 @@ fn continuous_loop_checks_sizes() {
         refs: Steps::none(),
         n_steps: 10,
         noise: None,
+        limits: Limits::none(),
+        disturbances: Steps::none(),
     };
     let mut tr = Trace::with_capacity((3, 3, 3, 0), 10);
     let e = simulate_continuous(&nl, &mut manoeuvre(1.0, 3), &sc, 0.1, RK4, &mut tr).unwrap_err();

@@ -5,7 +5,9 @@ use tiller::linalg::diag;
 use tiller::lti::{Domain, StateSpace};
 use tiller::metrics::{Indices, RunningIndices};
 use tiller::plants::helicopter;
-use tiller::sim::{closed_loop, monte_carlo, simulate, Feedback, Noise, Scenario, Steps, Trace};
+use tiller::sim::{
+    closed_loop, monte_carlo, simulate, Feedback, Limits, Noise, Scenario, Steps, Trace,
+};
 use tiller_core::Controller;
 
 /// A controller that always outputs zero (open loop through the closed-loop machinery).
@@ -33,6 +35,8 @@ fn heli_scenario(noise: Option<Noise>) -> Scenario {
         refs: Steps::new(vec![(0.0, vec![1.5, 0.4]), (75.0, vec![1.3, 0.5])], 2).unwrap(),
         n_steps: 3000,
         noise,
+        limits: Limits::none(),
+        disturbances: Steps::none(),
     }
 }
 
@@ -132,6 +136,8 @@ fn noise_has_the_requested_covariances() {
         refs: Steps::none(),
         n_steps: n,
         noise: Some(noise),
+        limits: Limits::none(),
+        disturbances: Steps::none(),
     };
     let mut tr = Trace::with_capacity((2, 2, 2, 0), n);
     simulate(&plant, &mut Zero(2, 2), &sc, &mut tr).unwrap();
@@ -209,6 +215,8 @@ fn a_diverging_run_stops_at_the_sample_and_keeps_what_came_before() {
         refs: Steps::none(),
         n_steps: 100,
         noise: None,
+        limits: Limits::none(),
+        disturbances: Steps::none(),
     };
     let mut tr = Trace::with_capacity((1, 1, 1, 0), 100);
     let out = simulate(&plant, &mut Zero(1, 1), &sc, &mut tr).unwrap();
@@ -272,4 +280,90 @@ fn monte_carlo_is_reproducible_and_spreads() {
     }
     assert!(monte_carlo(&h.model, &heli_controller, &heli_scenario(None), 3).is_err());
     assert!(monte_carlo(&h.model, &heli_controller, &sc, 0).is_err());
+}
+
+#[test]
+fn actuator_limits_and_input_disturbances() {
+    let h = helicopter();
+    let base = heli_scenario(None);
+    let limits = Limits {
+        min: Some(vec![0.0, 0.0]),
+        max: Some(vec![0.5, 5.0]),
+        rate: Some(vec![0.5, 10.0]),
+    };
+    let sc = Scenario {
+        limits: limits.clone(),
+        disturbances: Steps::new(vec![(100.0, vec![0.05, -0.05])], 2).unwrap(),
+        ..base.clone()
+    };
+    let mut tr = Trace::with_capacity((4, 2, 2, 2), 3000);
+    simulate(&h.model, heli_controller().as_mut(), &sc, &mut tr).unwrap();
+    let (u0, u1) = (tr.u_of(0), tr.u_of(1));
+    // The recorded control is the applied one: inside the bounds, and its change per sample
+    // within rate·Ts (from u(−1) = 0).
+    let ts = 0.05;
+    let mut prev = [0.0, 0.0];
+    for k in 0..3000 {
+        for (i, u) in [u0[k], u1[k]].into_iter().enumerate() {
+            assert!(u >= limits.min.as_ref().unwrap()[i] && u <= limits.max.as_ref().unwrap()[i]);
+            let rate = limits.rate.as_ref().unwrap()[i];
+            assert!(
+                (u - prev[i]).abs() <= rate * ts * (1.0 + 1e-12),
+                "k={k} i={i}"
+            );
+            prev[i] = u;
+        }
+    }
+    // The bound binds early (u_l wants 0.6) ...
+    assert!(u0[..400].contains(&0.5));
+    // ... and the velocity-form integral action still brings y to r, and rejects the input
+    // disturbance: after it the control shifts by −d to keep y = r.
+    let (y0, y1) = (tr.y_of(0), tr.y_of(1));
+    assert!((y0[1999] - 1.3).abs() < 1e-6 && (y1[1999] - 0.5).abs() < 1e-6);
+    assert!((y0[2999] - 1.3).abs() < 1e-6 && (y1[2999] - 0.5).abs() < 1e-6);
+    assert!((u0[2999] - (u0[1999] - 0.05)).abs() < 1e-6);
+    assert!((u1[2999] - (u1[1999] + 0.05)).abs() < 1e-6);
+    // Loose limits change nothing.
+    let loose = Scenario {
+        limits: Limits {
+            min: Some(vec![-100.0; 2]),
+            max: Some(vec![100.0; 2]),
+            rate: Some(vec![1e6; 2]),
+        },
+        ..base.clone()
+    };
+    let mut a = Trace::with_capacity((4, 2, 2, 2), 3000);
+    let mut b = Trace::with_capacity((4, 2, 2, 2), 3000);
+    simulate(&h.model, heli_controller().as_mut(), &loose, &mut a).unwrap();
+    simulate(&h.model, heli_controller().as_mut(), &base, &mut b).unwrap();
+    assert_eq!(a, b);
+    // Bad limits and disturbances are refused, naming the problem.
+    let bad = |l: Limits| Limits::validate(&l, 2).unwrap_err().to_string();
+    assert!(bad(Limits {
+        min: Some(vec![1.0, 0.0]),
+        max: Some(vec![0.0, 1.0]),
+        rate: None
+    })
+    .contains("min[0] = 1 exceeds max[0] = 0"));
+    assert!(bad(Limits {
+        rate: Some(vec![1.0, -1.0]),
+        ..Limits::none()
+    })
+    .contains("rate[1] = -1 is negative"));
+    assert!(bad(Limits {
+        max: Some(vec![1.0]),
+        ..Limits::none()
+    })
+    .contains("max has 1 entries, the plant has 2 inputs"));
+    let wrong_d = Scenario {
+        disturbances: Steps::new(vec![(1.0, vec![1.0])], 1).unwrap(),
+        ..base
+    };
+    let mut acc = RunningIndices::new(2, 2, true);
+    let e = simulate(&h.model, heli_controller().as_mut(), &wrong_d, &mut acc).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("disturbance 0 has 1 values, the plant has 2 inputs"),
+        "{e}"
+    );
 }

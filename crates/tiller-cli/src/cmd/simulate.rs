@@ -15,7 +15,7 @@ use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::Path;
 use tiller::metrics::{regulation_settling, step_info, Indices, StepInfoOptions};
-use tiller::sim::{monte_carlo, simulate, Noise, Scenario, Steps, Trace};
+use tiller::sim::{monte_carlo, simulate, Limits, Noise, Scenario, Steps, Trace};
 
 const KEYS: &[&str] = &[
     "t_final",
@@ -25,8 +25,10 @@ const KEYS: &[&str] = &[
     "noise",
     "seed",
     "runs",
+    "saturation",
+    "disturbances",
 ];
-const LATER: &[&str] = &["saturation", "disturbances", "inputs", "ts"];
+const LATER: &[&str] = &["inputs", "ts"];
 
 /// A non-negative integer key.
 fn count(t: &Table, k: &str) -> Result<Option<u64>, CliError> {
@@ -90,38 +92,61 @@ fn model_noise(
     .map_err(|e| CliError::model(&doc.file, "model.noise", e))
 }
 
-fn references(t: &Table, p: usize) -> Result<Vec<(f64, Vec<f64>)>, CliError> {
-    let Some(node) = t.get("references") else {
+/// A piecewise-constant schedule `key = [{ t = .., <field> = [..] }, ...]` with `width`
+/// values per entry (`what` says why, for the error) and strictly increasing times.
+fn schedule(
+    t: &Table,
+    key: &str,
+    field: &str,
+    width: usize,
+    what: &str,
+) -> Result<Vec<(f64, Vec<f64>)>, CliError> {
+    let Some(node) = t.get(key) else {
         return Ok(Vec::new());
     };
+    let form = format!("{{ t = .., {field} = [..] }}");
     let Node::Arr(items) = node else {
-        return Err(t.err(
-            "references",
-            "must be an array of { t = .., r = [..] } tables",
-        ));
+        return Err(t.err(key, format!("must be an array of {form} tables")));
     };
-    let mut out = Vec::with_capacity(items.len());
+    let mut out: Vec<(f64, Vec<f64>)> = Vec::with_capacity(items.len());
     for (i, it) in items.iter().enumerate() {
-        let key = format!("references[{i}]");
+        let ik = format!("{key}[{i}]");
         let Node::Table(tb) = it else {
-            return Err(t.err(&key, "must be a table { t = .., r = [..] }"));
+            return Err(t.err(&ik, format!("must be a table {form}")));
         };
-        let sub = Table::new(t.doc(), &t.key(&key), tb);
-        sub.only(&["t", "r"])?;
+        let sub = Table::new(t.doc(), &t.key(&ik), tb);
+        sub.only(&["t", field])?;
         let tt = sub.number("t")?.ok_or_else(|| sub.err("t", "missing"))?;
-        let r = sub.vector("r")?.ok_or_else(|| sub.err("r", "missing"))?;
-        if r.len() != p {
-            return Err(sub.err(
-                "r",
-                format!(
-                    "has {} values, the controller takes {p} references",
-                    r.len()
-                ),
-            ));
+        if let Some((prev, _)) = out.last() {
+            if tt <= *prev {
+                return Err(sub.err("t", format!("times must increase: {tt} follows {prev}")));
+            }
         }
-        out.push((tt, r));
+        let v = sub
+            .vector(field)?
+            .ok_or_else(|| sub.err(field, "missing"))?;
+        if v.len() != width {
+            return Err(sub.err(field, format!("has {} values, {what}", v.len())));
+        }
+        out.push((tt, v));
     }
     Ok(out)
+}
+
+/// `saturation = { min = [..], max = [..], rate = [..] }` for m controls.
+fn saturation(t: &Table, m: usize) -> Result<Limits, CliError> {
+    let Some(st) = t.table("saturation")? else {
+        return Ok(Limits::none());
+    };
+    st.only(&["min", "max", "rate"])?;
+    let lim = Limits {
+        min: st.vector("min")?,
+        max: st.vector("max")?,
+        rate: st.vector("rate")?,
+    };
+    lim.validate(m)
+        .map_err(|e| CliError::input(&t.doc().file, &t.key("saturation"), e))?;
+    Ok(lim)
 }
 
 fn csv(path: &Path, tr: &Trace) -> std::io::Result<()> {
@@ -222,7 +247,13 @@ pub fn run_designed(
     // N = t_final / Ts samples at t = k Ts, k = 0 … N − 1.
     let n_steps = (t_final / ts).round() as usize;
     let nr = ctrl.n_references();
-    let refs = references(&t, nr)?;
+    let refs = schedule(
+        &t,
+        "references",
+        "r",
+        nr,
+        &format!("the controller takes {nr} references"),
+    )?;
     let x0 = match t.vector("initial_state")? {
         None => vec![0.0; sys.n()],
         Some(v) if v.len() == sys.n() => v,
@@ -248,6 +279,18 @@ pub fn run_designed(
         refs: steps,
         n_steps,
         noise,
+        limits: saturation(&t, sys.m())?,
+        disturbances: Steps::new(
+            schedule(
+                &t,
+                "disturbances",
+                "d",
+                sys.m(),
+                &format!("the plant has {} inputs", sys.m()),
+            )?,
+            sys.m(),
+        )
+        .map_err(|e| CliError::model(&doc.file, "simulation.disturbances", e))?,
     };
     let mut tr = Trace::with_capacity((sys.n(), sys.m(), sys.p(), nr), n_steps);
     let outcome = simulate(&sys, ctrl.as_mut(), &sc, &mut tr)
