@@ -33,14 +33,23 @@ fn main() {
         t.min_s * 1e3,
         t.reps
     );
-    for r in [
-        tiller::bench::bench_closed_loop(2.0),
-        tiller::bench::bench_monte_carlo(2.0),
-        tiller::bench::bench_nonlinear(2.0, false),
-        tiller::bench::bench_nonlinear(2.0, true),
+    for (what, r) in [
+        ("closed loop, LQG", tiller::bench::bench_closed_loop(2.0)),
+        (
+            "Monte Carlo, helicopter LQG",
+            tiller::bench::bench_monte_carlo(2.0),
+        ),
+        (
+            "nonlinear CyberShip I, RK4",
+            tiller::bench::bench_nonlinear(2.0, false),
+        ),
+        (
+            "nonlinear CyberShip I with kinematics, RK4",
+            tiller::bench::bench_nonlinear(2.0, true),
+        ),
     ] {
         println!(
-            "closed loop, n = {}, m = {}, p = {}, {} samples x {} runs: median {:.2} ms, min {:.2} ms, {} reps",
+            "{what}: n = {}, m = {}, p = {}, {} steps x {} runs: median {:.2} ms, min {:.2} ms, {} reps",
             r.n,
             r.m,
             r.p,
