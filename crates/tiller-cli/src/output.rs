@@ -31,6 +31,15 @@ pub fn complex(z: c64) -> Value {
     json!([num(z.re), num(z.im)])
 }
 
+/// A complex matrix as rows of `[re, im]` pairs.
+pub fn cmat(a: MatRef<c64>) -> Value {
+    Value::Array(
+        (0..a.nrows())
+            .map(|i| Value::Array((0..a.ncols()).map(|j| complex(a[(i, j)])).collect()))
+            .collect(),
+    )
+}
+
 /// A list of complex numbers.
 pub fn complexes(v: &[c64]) -> Value {
     Value::Array(v.iter().map(|&z| complex(z)).collect())

@@ -432,3 +432,35 @@ proptest! {
         prop_assert!(s.poles.iter().all(|z| z.re < 0.0));
     }
 }
+
+#[test]
+fn laub_steps_expose_both_schur_forms() {
+    use tiller::riccati::laub_dare_steps;
+    let a = linalg::from_rows(&[vec![0.9, 0.3], vec![-0.2, 1.1]]).unwrap();
+    let b = linalg::from_rows(&[vec![0.0], vec![1.0]]).unwrap();
+    let q = linalg::diag(&[1.0, 2.0]);
+    let r = linalg::diag(&[0.5]);
+    let st = laub_dare_steps(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref()).unwrap();
+    let z = linalg::to_complex(st.z.as_ref());
+    for (u, s) in [(&st.u, &st.s), (&st.u_ord, &st.s_ord)] {
+        // Z U = U S, U unitary, S upper triangular with the listed eigenvalues.
+        let res = &z * u - u * s;
+        let uhu = u.adjoint() * u;
+        for i in 0..4 {
+            for j in 0..4 {
+                assert!(res[(i, j)].norm() < 1e-12);
+                let want = if i == j { 1.0 } else { 0.0 };
+                assert!((uhu[(i, j)].re - want).abs() < 1e-12 && uhu[(i, j)].im.abs() < 1e-12);
+                if i > j {
+                    assert_eq!(s[(i, j)].norm(), 0.0);
+                }
+            }
+        }
+    }
+    for i in 0..4 {
+        assert_eq!(st.s[(i, i)], st.eigenvalues[i]);
+        assert_eq!(st.s_ord[(i, i)], st.ordered[i]);
+    }
+    assert!(st.ordered[..2].iter().all(|l| l.norm() < 1.0));
+    assert!(st.ordered[2..].iter().all(|l| l.norm() > 1.0));
+}

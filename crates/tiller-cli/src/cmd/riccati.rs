@@ -124,6 +124,10 @@ fn explain_json(s: &LaubSteps) -> Value {
         "z": out::mat(s.z.as_ref()),
         "eigenvalues": out::complexes(&s.eigenvalues),
         "ordered": out::complexes(&s.ordered),
+        "u": out::cmat(s.u.as_ref()),
+        "s": out::cmat(s.s.as_ref()),
+        "u_ord": out::cmat(s.u_ord.as_ref()),
+        "s_ord": out::cmat(s.s_ord.as_ref()),
         "u11": out::mat(s.u11.as_ref()),
         "u21": out::mat(s.u21.as_ref()),
         "s11": out::mat(s.s11.as_ref()),
@@ -153,6 +157,11 @@ fn explain_text(t: &mut String, s: &LaubSteps, eq: Equation) {
     };
     let _ = writeln!(t, "eigenvalues (Schur form): {}", list(&s.eigenvalues));
     let _ = writeln!(t, "ordered, {order}: {}", list(&s.ordered));
+    let _ = writeln!(
+        t,
+        "(the complex Schur vectors and forms U, S, U_ord, S_ord, {n}x{n}, are in --json)",
+        n = s.z.nrows()
+    );
     t.push_str(&out::section(
         "U11 (real orthonormal basis of the stable subspace, upper block)",
         s.u11.as_ref(),

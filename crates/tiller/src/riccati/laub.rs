@@ -51,9 +51,10 @@ fn stable_subspace_x(
     dist: impl Fn(c64) -> f64,
     what: &'static str,
     boundary: &'static str,
-) -> Result<(Mat<f64>, linalg::Schur, Vec<c64>)> {
+) -> Result<(Mat<f64>, linalg::Schur, linalg::Schur)> {
     let mut sch = schur(z).map_err(RiccatiError::Model)?;
-    let original = sch.eigenvalues();
+    let unordered = sch.clone();
+    let original = unordered.eigenvalues();
     let scale = original.iter().fold(1.0f64, |m, v| m.max(v.norm()));
     if let Some(z0) = original
         .iter()
@@ -85,7 +86,7 @@ fn stable_subspace_x(
             "U11 is singular: the stable subspace is not a graph (no stabilising solution)".into(),
         ));
     }
-    Ok((x, sch, original))
+    Ok((x, sch, unordered))
 }
 
 /// X of the DARE with S = 0, E = I by Laub's method.
@@ -143,6 +144,15 @@ pub struct LaubSteps {
     pub eigenvalues: Vec<c64>,
     /// Eigenvalues after ordering (the n stable ones first).
     pub ordered: Vec<c64>,
+    /// Schur vectors of Z before ordering: Z = U S Uᴴ (tiller's Schur form is the complex
+    /// one, U unitary, S upper triangular; MATLAB's `schur` gives the real one).
+    pub u: Mat<c64>,
+    /// The Schur form S before ordering.
+    pub s: Mat<c64>,
+    /// Schur vectors after ordering: Z = U_ord S_ord U_ordᴴ, the stable eigenvalues first.
+    pub u_ord: Mat<c64>,
+    /// The ordered Schur form.
+    pub s_ord: Mat<c64>,
     /// Upper block of a real orthonormal basis of the stable subspace.
     pub u11: Mat<f64>,
     /// Lower block of that basis.
@@ -194,7 +204,7 @@ fn steps(
     let (p, warnings) = super::validate(&p, &super::Options::default())?;
     let red = super::reduce(&p, warnings)?;
     let n = a.nrows();
-    let (z, (x, sch, original)) = if discrete {
+    let (z, (x, sch, unordered)) = if discrete {
         let z = symplectic(&red.a, &red.g, &red.q)?;
         let r = stable_subspace_x(
             z.as_ref(),
@@ -240,8 +250,12 @@ fn steps(
     Ok(LaubSteps {
         g: red.g,
         z,
-        eigenvalues: original,
+        eigenvalues: unordered.eigenvalues(),
         ordered: sch.eigenvalues(),
+        u: unordered.u,
+        s: unordered.t,
+        u_ord: sch.u.clone(),
+        s_ord: sch.t.clone(),
         u11,
         u21,
         s11,
