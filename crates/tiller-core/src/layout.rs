@@ -56,7 +56,9 @@ pub fn dot<R: crate::Real>(a: &[R], b: &[R]) -> R {
 /// Column-major on purpose: a column update y += M[:, j] x_j is independent across rows,
 /// so rows map to SIMD lanes and to independent accumulators, and with interleaved
 /// accumulator sets the dependency chain is a half or a quarter of the number of columns
-/// instead of a row's whole dot product. Blocks of up to eight rows stay in registers.
+/// instead of a row's whole dot product. Up to 16 rows are one panel whose height is a
+/// compile-time constant (a control loop's matrices are small), so the whole column is
+/// in registers and no index is checked twice; taller matrices go in panels of eight.
 ///
 /// ```
 /// // M = [[1, 2], [3, 4]] column-major is [1, 3, 2, 4].
@@ -66,6 +68,13 @@ pub fn dot<R: crate::Real>(a: &[R], b: &[R]) -> R {
 /// ```
 #[inline]
 pub fn gemv<R: crate::Real>(m: &[R], x: &[R], y: &mut [R], acc: bool) {
+    gemv_inline(m, x, y, acc)
+}
+
+/// [`gemv`], always inlined: for the few hot loops (a runtime's step, the simulator's
+/// sample loop) where keeping the product in the caller's registers pays for the code.
+#[inline(always)]
+pub fn gemv_inline<R: crate::Real>(m: &[R], x: &[R], y: &mut [R], acc: bool) {
     let rows = y.len();
     assert!(
         m.len() == rows * x.len(),
@@ -74,65 +83,82 @@ pub fn gemv<R: crate::Real>(m: &[R], x: &[R], y: &mut [R], acc: bool) {
         rows,
         x.len()
     );
-    let mut r0 = 0;
-    // Eight rows at a time with two accumulator sets (16 registers of two lanes), fewer
-    // rows with four sets: the dependency chain is then a quarter of the columns.
-    while rows - r0 >= 8 {
-        block::<R, 8, 2>(m, rows, r0, x, &mut y[r0..r0 + 8], acc);
-        r0 += 8;
-    }
-    let y = &mut y[r0..];
-    match rows - r0 {
-        1 => block::<R, 1, 4>(m, rows, r0, x, y, acc),
-        2 => block::<R, 2, 4>(m, rows, r0, x, y, acc),
-        3 => block::<R, 3, 4>(m, rows, r0, x, y, acc),
-        4 => block::<R, 4, 4>(m, rows, r0, x, y, acc),
-        5 => block::<R, 5, 2>(m, rows, r0, x, y, acc),
-        6 => block::<R, 6, 2>(m, rows, r0, x, y, acc),
-        7 => block::<R, 7, 2>(m, rows, r0, x, y, acc),
-        _ => {}
+    // Small panels take four accumulator sets (a quarter-length chain), taller ones two
+    // (registers run out).
+    match rows {
+        0 => {}
+        1 => full::<R, 1, 4>(m, x, y, acc),
+        2 => full::<R, 2, 4>(m, x, y, acc),
+        3 => full::<R, 3, 4>(m, x, y, acc),
+        4 => full::<R, 4, 4>(m, x, y, acc),
+        5 => full::<R, 5, 2>(m, x, y, acc),
+        6 => full::<R, 6, 2>(m, x, y, acc),
+        7 => full::<R, 7, 2>(m, x, y, acc),
+        8 => full::<R, 8, 2>(m, x, y, acc),
+        9 => full::<R, 9, 2>(m, x, y, acc),
+        10 => full::<R, 10, 2>(m, x, y, acc),
+        11 => full::<R, 11, 2>(m, x, y, acc),
+        12 => full::<R, 12, 2>(m, x, y, acc),
+        13 => full::<R, 13, 2>(m, x, y, acc),
+        14 => full::<R, 14, 2>(m, x, y, acc),
+        15 => full::<R, 15, 2>(m, x, y, acc),
+        16 => full::<R, 16, 2>(m, x, y, acc),
+        _ => tall(m, x, y, acc),
     }
 }
 
-/// Rows r0 .. r0 + B of y (= `y[..B]`) from a column-major M with leading dimension `ld`,
-/// with G interleaved accumulator sets (columns j, j + G, … go to set j mod G).
+/// [`gemv`] for more than 16 rows: panels of eight, then the rest one row at a time.
+#[inline(never)]
+fn tall<R: crate::Real>(m: &[R], x: &[R], y: &mut [R], acc: bool) {
+    let rows = y.len();
+    let mut r0 = 0;
+    while rows - r0 >= 8 {
+        panel::<R, 8, 2>(m, rows, r0, x, &mut y[r0..r0 + 8], acc);
+        r0 += 8;
+    }
+    while r0 < rows {
+        panel::<R, 1, 4>(m, rows, r0, x, &mut y[r0..r0 + 1], acc);
+        r0 += 1;
+    }
+}
+
+/// y (B rows) from a column-major M of exactly B rows, with G interleaved accumulator
+/// sets (columns j, j + G, … go to set j mod G). Walking M in whole chunks of G columns
+/// leaves nothing to check inside the loop.
 #[inline(always)]
-fn block<R: crate::Real, const B: usize, const G: usize>(
-    m: &[R],
-    ld: usize,
-    r0: usize,
-    x: &[R],
-    y: &mut [R],
-    acc: bool,
-) {
+fn full<R: crate::Real, const B: usize, const G: usize>(m: &[R], x: &[R], y: &mut [R], acc: bool) {
+    let y = &mut y[..B];
     let mut s = [[R::ZERO; B]; G];
     if acc {
-        s[0].copy_from_slice(&y[..B]);
+        s[0].copy_from_slice(y);
     }
-    // The columns are walked by splitting (no division: chunking by a run-time width
-    // costs an integer division per call).
-    let mut rest = m;
-    let groups = x.chunks_exact(G);
-    let tail = groups.remainder();
-    for xg in groups {
-        let (c, r) = rest.split_at(G * ld);
-        rest = r;
-        for g in 0..G {
-            let col = &c[g * ld + r0..g * ld + r0 + B];
+    let mut mc = m.chunks_exact(G * B);
+    let mut xc = x.chunks_exact(G);
+    for (cg, xg) in (&mut mc).zip(&mut xc) {
+        for (g, sg) in s.iter_mut().enumerate() {
+            let c = &cg[g * B..(g + 1) * B];
             for i in 0..B {
-                s[g][i] += col[i] * xg[g];
+                sg[i] += c[i] * xg[g];
             }
         }
     }
-    for (g, xj) in tail.iter().enumerate() {
-        let col = &rest[g * ld + r0..g * ld + r0 + B];
+    for ((sg, c), xj) in s
+        .iter_mut()
+        .zip(mc.remainder().chunks_exact(B))
+        .zip(xc.remainder())
+    {
         for i in 0..B {
-            s[g][i] += col[i] * *xj;
+            sg[i] += c[i] * *xj;
         }
     }
+    join(&s, y);
+}
+
+/// y = the sum of the G accumulator sets, pairwise (log2(G) additions).
+#[inline(always)]
+fn join<R: crate::Real, const B: usize, const G: usize>(s: &[[R; B]; G], y: &mut [R]) {
     for i in 0..B {
         let mut v = s[0][i];
-        // Pairwise, so the sets join in log2(G) additions.
         if G == 4 {
             v = (v + s[1][i]) + (s[2][i] + s[3][i]);
         } else {
@@ -142,6 +168,46 @@ fn block<R: crate::Real, const B: usize, const G: usize>(
         }
         y[i] = v;
     }
+}
+
+/// Rows r0 .. r0 + B of y (= `y[..B]`) from a column-major M with leading dimension `ld`,
+/// with G interleaved accumulator sets (columns j, j + G, … go to set j mod G).
+#[inline(always)]
+fn panel<R: crate::Real, const B: usize, const G: usize>(
+    m: &[R],
+    ld: usize,
+    r0: usize,
+    x: &[R],
+    y: &mut [R],
+    acc: bool,
+) {
+    let y = &mut y[..B];
+    let cols = x.len();
+    // One check for every column read below.
+    assert!(r0 + B <= ld && m.len() >= ld * cols);
+    let mut s = [[R::ZERO; B]; G];
+    if acc {
+        s[0].copy_from_slice(y);
+    }
+    let col = |j: usize| -> &[R] { &m[j * ld + r0..j * ld + r0 + B] };
+    let whole = cols - cols % G;
+    let mut j = 0;
+    while j < whole {
+        for (g, sg) in s.iter_mut().enumerate() {
+            let (c, xj) = (col(j + g), x[j + g]);
+            for i in 0..B {
+                sg[i] += c[i] * xj;
+            }
+        }
+        j += G;
+    }
+    for (g, sg) in s.iter_mut().enumerate().take(cols - whole) {
+        let (c, xj) = (col(whole + g), x[whole + g]);
+        for i in 0..B {
+            sg[i] += c[i] * xj;
+        }
+    }
+    join(&s, y);
 }
 
 /// Copies f64 values into a block, converting.

@@ -27,7 +27,7 @@ mod real;
 mod state_feedback;
 
 pub use dlqti::Dlqti;
-pub use layout::{dot, gemv};
+pub use layout::{dot, gemv, gemv_inline};
 pub use lqg::{BadBlock, Lqg};
 pub use lqi::Lqi;
 pub use real::Real;

@@ -14,7 +14,7 @@
 //!
 //! with M formed in f64 by [`Lqg::load`] (then rounded once to `R`).
 
-use crate::layout::{gemv, Layout};
+use crate::layout::{gemv, gemv_inline, Layout};
 use crate::{Controller, Real};
 
 /// Block order in the buffer: M, (n_a + m) × (n_a + 2p), column-major.
@@ -158,6 +158,7 @@ impl<R: Real, S: AsRef<[R]> + AsMut<[R]>> Controller<R> for Lqg<R, S> {
         self.m
     }
 
+    #[inline]
     fn step(&mut self, y: &[R], r: &[R], u: &mut [R]) {
         let (na, m, p) = (self.na, self.m, self.p);
         debug_assert!(y.len() == p && r.len() == p && u.len() == m);
@@ -168,10 +169,14 @@ impl<R: Real, S: AsRef<[R]> + AsMut<[R]>> Controller<R> for Lqg<R, S> {
         let out = &mut rest[..na + m];
         // Flushing while copying keeps these tiny copies from becoming library calls
         // (a subnormal measurement carries nothing either).
-        for (si, v) in s[na..].iter_mut().zip(y.iter().chain(r)) {
+        let (sy, sr) = s[na..].split_at_mut(p);
+        for (si, v) in sy.iter_mut().zip(y) {
             *si = v.flush_subnormal();
         }
-        gemv(mm, s, out, false);
+        for (si, v) in sr.iter_mut().zip(r) {
+            *si = v.flush_subnormal();
+        }
+        gemv_inline(mm, s, out, false);
         // x̂(k+1) is the next sample's x̂; u(k) = u(k−1) + the product is its u(k−1).
         let (xo, duo) = out.split_at(na);
         for (si, o) in s[..na].iter_mut().zip(xo) {

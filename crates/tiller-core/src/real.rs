@@ -31,14 +31,16 @@ pub trait Real:
     /// subnormal range, where each operation costs up to 100 times more on common CPUs (and
     /// in software floating point on microcontrollers), while those values carry nothing
     /// a controller can use.
-    #[inline]
+    #[inline(always)]
     fn flush_subnormal(self) -> Self {
-        if self < Self::MIN_POSITIVE && -self < Self::MIN_POSITIVE {
+        if self.magnitude() < Self::MIN_POSITIVE {
             Self::ZERO
         } else {
             self
         }
     }
+    /// |self| (a sign-bit mask, so a loop of them vectorises).
+    fn magnitude(self) -> Self;
     /// Clamps to [lo, hi].
     fn clamp_to(self, lo: Self, hi: Self) -> Self {
         if self < lo {
@@ -61,6 +63,10 @@ impl Real for f32 {
     fn to_f64(self) -> f64 {
         self as f64
     }
+    #[inline(always)]
+    fn magnitude(self) -> Self {
+        self.abs()
+    }
 }
 
 impl Real for f64 {
@@ -72,5 +78,9 @@ impl Real for f64 {
     }
     fn to_f64(self) -> f64 {
         self
+    }
+    #[inline(always)]
+    fn magnitude(self) -> Self {
+        self.abs()
     }
 }

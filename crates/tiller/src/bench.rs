@@ -190,8 +190,38 @@ pub struct SimRow {
 /// radius 0.9, Ts = 0.01) under its velocity-form LQG, 10⁶ samples, step references, the
 /// indices accumulated on the fly ([`crate::metrics::RunningIndices`], nothing stored).
 pub fn bench_closed_loop(budget_s: f64) -> SimRow {
+    let (plant, mut rt, sc) = closed_loop_workload(1_000_000);
+    let (m, p) = (plant.m(), plant.p());
+    let timing = time(
+        || {
+            tiller_core::Controller::reset(&mut rt);
+            let mut acc = crate::metrics::RunningIndices::new(p, m, true);
+            crate::sim::simulate(&plant, &mut rt, &sc, &mut acc).expect("the loop runs");
+            std::hint::black_box(acc.finish());
+        },
+        budget_s,
+        50,
+    );
+    SimRow {
+        n: plant.n(),
+        m,
+        p,
+        steps: sc.n_steps,
+        runs: 1,
+        timing,
+    }
+}
+
+/// The parts of [`bench_closed_loop`]'s workload with `steps` samples: the plant, its LQG
+/// runtime and the scenario (for profiling the loop with other sinks).
+pub fn closed_loop_workload(
+    steps: usize,
+) -> (
+    StateSpace,
+    tiller_core::Lqg<f64, Vec<f64>>,
+    crate::sim::Scenario,
+) {
     let (n, m, p) = (6, 2, 2);
-    let steps = 1_000_000;
     let mut r = Rng::new(3);
     let a = randn_with_radius(&mut r, n, 0.9);
     let plant = StateSpace::new(
@@ -215,25 +245,7 @@ pub fn bench_closed_loop(budget_s: f64) -> SimRow {
         limits: crate::sim::Limits::none(),
         disturbances: crate::sim::Profile::none(),
     };
-    let mut rt = d.runtime();
-    let timing = time(
-        || {
-            tiller_core::Controller::reset(&mut rt);
-            let mut acc = crate::metrics::RunningIndices::new(p, m, true);
-            crate::sim::simulate(&plant, &mut rt, &sc, &mut acc).expect("the loop runs");
-            std::hint::black_box(acc.finish());
-        },
-        budget_s,
-        50,
-    );
-    SimRow {
-        n,
-        m,
-        p,
-        steps,
-        runs: 1,
-        timing,
-    }
+    (plant, d.runtime(), sc)
 }
 
 /// The Monte-Carlo workload: 100 noisy runs of the helicopter LQG experiment (3000 samples

@@ -370,19 +370,82 @@ impl Indices {
     }
 }
 
-/// The [`Indices`] of a run accumulated sample by sample, storing nothing: a
-/// [`crate::sim::Sink`] for long and Monte-Carlo runs. Means and variances use Welford's
-/// update, the integrals the trapezoid rule on consecutive samples; the results equal
+/// Samples a [`RunningIndices`] holds before folding them into its sums.
+const BLOCK: usize = 128;
+
+/// A block's sums for one channel: Σ(v − K), Σ(v − K)², Σv², and for an error channel
+/// the weighted integrand sums Σ W|e|, Σ W e², Σ W t|e| (see [`RunningIndices::fold`]).
+/// Four lanes (samples k mod 4) so that consecutive additions do not wait for each other
+/// and the loop vectorises.
+fn block_sums(v: &[f64], w: &[f64], t: &[f64], shift: f64, error: bool) -> [f64; 6] {
+    let mut s = [[0.0f64; 4]; 6];
+    let add = |s: &mut [[f64; 4]; 6], l: usize, x: f64, w: f64, t: f64| {
+        let d = x - shift;
+        let x2 = x * x;
+        s[0][l] += d;
+        s[1][l] += d * d;
+        s[2][l] += x2;
+        if error {
+            let wa = w * x.abs();
+            s[3][l] += wa;
+            s[4][l] += w * x2;
+            s[5][l] += t * wa;
+        }
+    };
+    let (vc, wc, tc) = (v.chunks_exact(4), w.chunks_exact(4), t.chunks_exact(4));
+    let (vr, wr, tr) = (vc.remainder(), wc.remainder(), tc.remainder());
+    for ((vq, wq), tq) in vc.zip(wc).zip(tc) {
+        for l in 0..4 {
+            add(&mut s, l, vq[l], wq[l], tq[l]);
+        }
+    }
+    for ((x, w), t) in vr.iter().zip(wr).zip(tr) {
+        add(&mut s, 0, *x, *w, *t);
+    }
+    s.map(|q| (q[0] + q[1]) + (q[2] + q[3]))
+}
+
+/// The [`Indices`] of a run accumulated sample by sample, storing nothing but a block of
+/// the latest samples: a [`crate::sim::Sink`] for long and Monte-Carlo runs.
+///
+/// A sample only copies e and u into the block; a full block is folded in at once (so the
+/// sums stay in registers and the loops vectorise): its means and centred sums of squares
+/// are computed in two passes and merged into the run's by Chan, Golub and LeVeque's
+/// pairwise update, and the integrals add the block's trapezoids. The results equal
 /// [`Indices::of_trace`] of the same run to rounding.
+///
+/// ```
+/// use tiller::metrics::{Indices, RunningIndices};
+/// use tiller::sim::{Sink, Trace};
+/// let mut acc = RunningIndices::new(1, 1, true);
+/// let mut tr = Trace::with_capacity((0, 1, 1, 1), 1000);
+/// for k in 0..1000 {
+///     let (t, y) = (k as f64 * 0.01, 1.0 - (-(k as f64) * 0.01).exp());
+///     acc.sample(t, &[1.0], &[y], &[0.5], &[]);
+///     tr.sample(t, &[1.0], &[y], &[0.5], &[]);
+/// }
+/// let (got, want) = (acc.finish(), Indices::of_trace(&tr));
+/// assert!((got.var_e[0] - want.var_e[0]).abs() < 1e-15);
+/// assert!((got.iae[0] - want.iae[0]).abs() < 1e-12);
+/// ```
 #[derive(Clone, Debug)]
 pub struct RunningIndices {
     tracking: bool,
+    /// Samples folded into `stats` and `integ`.
     n: usize,
-    /// Per output: mean and M2 of e, Σe², IAE, ISE, ITAE, previous |e|, e², t|e|.
-    e: Vec<[f64; 9]>,
-    /// Per input: mean and M2 of u, Σu².
-    u: Vec<[f64; 3]>,
-    t_prev: f64,
+    /// Samples waiting in the block.
+    len: usize,
+    /// The block's times.
+    t: Vec<f64>,
+    /// The block's e (outputs first) and u, channel after channel, `BLOCK` each.
+    v: Vec<f64>,
+    /// Per channel (outputs' e, then inputs' u): mean, centred sum of squares, Σ v².
+    stats: Vec<[f64; 3]>,
+    /// Per output: IAE, ISE and ITAE integrals.
+    integ: Vec<[f64; 3]>,
+    /// The last folded sample: its time and e per output (the trapezoid's left end).
+    last: Option<(f64, Vec<f64>)>,
+    p: usize,
 }
 
 impl RunningIndices {
@@ -392,65 +455,148 @@ impl RunningIndices {
         RunningIndices {
             tracking,
             n: 0,
-            e: vec![[0.0; 9]; p],
-            u: vec![[0.0; 3]; m],
-            t_prev: 0.0,
+            len: 0,
+            t: vec![0.0; BLOCK],
+            v: vec![0.0; BLOCK * (p + m)],
+            stats: vec![[0.0; 3]; p + m],
+            integ: vec![[0.0; 3]; p],
+            last: None,
+            p,
         }
+    }
+
+    /// Folds the block's samples into the sums and empties it.
+    ///
+    /// Variances: the block's sums are shifted by its first value K (Σ(v − K) and
+    /// Σ(v − K)², one pass), which bounds the cancellation to about `BLOCK` ulps since K
+    /// is one of the samples; blocks are merged exactly by the pairwise update.
+    /// Integrals: the trapezoids of the segments ending in the block are Σ W_k f_k plus
+    /// h_0 f(previous sample), with h_k = (t_k − t_{k−1})/2, W_k = h_k + h_{k+1} and
+    /// W_last = h_last, so one weight per sample serves every channel.
+    fn fold(&mut self) {
+        let len = self.len;
+        if len == 0 {
+            return;
+        }
+        let t = &self.t[..len];
+        let mut w = [0.0; BLOCK];
+        let h = |k: usize| match k.checked_sub(1) {
+            Some(j) => 0.5 * (t[k] - t[j]),
+            None => self.last.as_ref().map_or(0.0, |(tl, _)| 0.5 * (t[0] - tl)),
+        };
+        for (k, wk) in w[..len].iter_mut().enumerate() {
+            *wk = h(k) + if k + 1 < len { h(k + 1) } else { 0.0 };
+        }
+        let h0 = h(0);
+        let w = &w[..len];
+        let (na, nb) = (self.n as f64, len as f64);
+        let nt = na + nb;
+        for (c, st) in self.stats.iter_mut().enumerate() {
+            let v = &self.v[c * BLOCK..c * BLOCK + len];
+            let integ = self.integ.get_mut(c);
+            let [s1, s2, sq, iae, ise, itae] = block_sums(v, w, t, v[0], integ.is_some());
+            let mean_b = v[0] + s1 / nb;
+            let m2_b = (s2 - s1 * (s1 / nb)).max(0.0);
+            let delta = mean_b - st[0];
+            st[0] += delta * (nb / nt);
+            st[1] += m2_b + delta * delta * (na * nb / nt);
+            st[2] += sq;
+            if let Some(ig) = integ {
+                let el = self.last.as_ref().map_or(0.0, |(_, e)| e[c]);
+                let tl = self.last.as_ref().map_or(0.0, |(tl, _)| *tl);
+                ig[0] += iae + h0 * el.abs();
+                ig[1] += ise + h0 * (el * el);
+                ig[2] += itae + h0 * (tl * el.abs());
+            }
+        }
+        let last_e = (0..self.p).map(|i| self.v[i * BLOCK + len - 1]).collect();
+        self.last = Some((t[len - 1], last_e));
+        self.n += len;
+        self.len = 0;
     }
 
     /// The indices so far (NaN entries before the first sample).
     pub fn finish(&self) -> Indices {
-        let nf = self.n as f64;
-        let col = |v: &[[f64; 9]], k: usize| v.iter().map(|a| a[k]).collect::<Vec<f64>>();
+        let mut all = self.clone();
+        all.fold();
+        let nf = all.n as f64;
+        let (e, u) = all.stats.split_at(self.p);
+        let col = |v: &[[f64; 3]], k: usize, scale: f64| -> Vec<f64> {
+            v.iter().map(|a| a[k] * scale).collect()
+        };
         Indices {
-            ise: self.e.iter().map(|a| a[2] / nf).collect(),
-            isu: self.u.iter().map(|a| a[2] / nf).collect(),
-            var_e: self.e.iter().map(|a| a[1] / nf).collect(),
-            var_u: self.u.iter().map(|a| a[1] / nf).collect(),
-            iae: col(&self.e, 3),
-            ise_dt: col(&self.e, 4),
-            itae: col(&self.e, 5),
+            ise: col(e, 2, 1.0 / nf),
+            isu: col(u, 2, 1.0 / nf),
+            var_e: col(e, 1, 1.0 / nf),
+            var_u: col(u, 1, 1.0 / nf),
+            iae: col(&all.integ, 0, if all.n == 0 { f64::NAN } else { 1.0 }),
+            ise_dt: col(&all.integ, 1, if all.n == 0 { f64::NAN } else { 1.0 }),
+            itae: col(&all.integ, 2, if all.n == 0 { f64::NAN } else { 1.0 }),
         }
     }
 }
 
 impl crate::sim::Sink for RunningIndices {
+    #[inline]
     fn sample(&mut self, t: f64, r: &[f64], y: &[f64], u: &[f64], _x: &[f64]) {
-        self.n += 1;
-        // One division per sample, not one per channel.
-        let inv = 1.0 / self.n as f64;
-        let dt = t - self.t_prev;
-        let first = self.n == 1;
-        for (i, acc) in self.e.iter_mut().enumerate() {
-            let e = if self.tracking { r[i] - y[i] } else { -y[i] };
-            let d = e - acc[0];
-            acc[0] += d * inv;
-            acc[1] += d * (e - acc[0]);
-            acc[2] += e * e;
-            let (ae, e2, tae) = (e.abs(), e * e, t * e.abs());
-            if !first {
-                acc[3] += 0.5 * dt * (ae + acc[6]);
-                acc[4] += 0.5 * dt * (e2 + acc[7]);
-                acc[5] += 0.5 * dt * (tae + acc[8]);
-            }
-            acc[6] = ae;
-            acc[7] = e2;
-            acc[8] = tae;
+        let k = self.len;
+        self.t[k] = t;
+        let (ve, vu) = self.v.split_at_mut(self.p * BLOCK);
+        for (i, yi) in y.iter().enumerate().take(self.p) {
+            ve[i * BLOCK + k] = if self.tracking { r[i] - yi } else { -yi };
         }
-        for (j, acc) in self.u.iter_mut().enumerate() {
-            let v = u[j];
-            let d = v - acc[0];
-            acc[0] += d * inv;
-            acc[1] += d * (v - acc[0]);
-            acc[2] += v * v;
+        for (j, uj) in u.iter().enumerate() {
+            vu[j * BLOCK + k] = *uj;
         }
-        self.t_prev = t;
+        self.len += 1;
+        if self.len == BLOCK {
+            self.fold();
+        }
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The block-wise sums against the recorded definitions: several blocks and a partial
+    /// one, uneven time steps, an error with a large mean and a small spread (where a
+    /// naive Σe² − N·mean² would lose every digit), and a regulator.
+    #[test]
+    fn running_indices_equal_the_recorded_ones_over_many_blocks() {
+        use crate::sim::{Sink, Trace};
+        for tracking in [true, false] {
+            let n = 3 * BLOCK + 37;
+            let mut acc = RunningIndices::new(2, 1, tracking);
+            let mut tr = Trace::with_capacity((0, 1, 2, if tracking { 2 } else { 0 }), n);
+            let mut t = 0.0;
+            for k in 0..n {
+                let kf = k as f64;
+                t += 0.01 + 0.003 * (kf * 0.7).sin().abs();
+                let y = [1e4 + 1e-3 * (kf * 0.37).sin(), (-(kf) * 0.01).exp() - 0.5];
+                let (r, u) = ([0.0, 1.0], [0.2 * (kf * 0.05).cos()]);
+                let r: &[f64] = if tracking { &r } else { &[] };
+                acc.sample(t, r, &y, &u, &[]);
+                tr.sample(t, r, &y, &u, &[]);
+            }
+            let (got, want) = (acc.finish(), Indices::of_trace(&tr));
+            let close = |g: &[f64], w: &[f64], what: &str| {
+                for (g, w) in g.iter().zip(w) {
+                    assert!((g - w).abs() <= 1e-11 * w.abs(), "{what}: {g} vs {w}");
+                }
+            };
+            close(&got.ise, &want.ise, "ise");
+            close(&got.isu, &want.isu, "isu");
+            close(&got.var_e, &want.var_e, "var_e");
+            close(&got.var_u, &want.var_u, "var_u");
+            close(&got.iae, &want.iae, "iae");
+            close(&got.ise_dt, &want.ise_dt, "ise_dt");
+            close(&got.itae, &want.itae, "itae");
+            // The spread of the first error is 1e-3/√2: its variance 5e-7 survives.
+            assert!((got.var_e[0] / 5e-7 - 1.0).abs() < 0.01, "{}", got.var_e[0]);
+        }
+        assert!(RunningIndices::new(1, 1, true).finish().ise[0].is_nan());
+    }
 
     #[test]
     fn python_control_preset_reproduces_python_control() {

@@ -586,9 +586,9 @@ struct Prepared {
 }
 
 /// The controller, the initial state and the references against a plant of (n, m, p).
-fn check_sizes(
+fn check_sizes<C: Controller<f64> + ?Sized>(
     (n, m, p): (usize, usize, usize),
-    ctrl: &dyn Controller<f64>,
+    ctrl: &C,
     sc: &Scenario,
 ) -> Result<(), ModelError> {
     let nr = ctrl.n_references();
@@ -657,6 +657,7 @@ impl Signals {
 }
 
 /// The plant input u + d(t) for the control `u` (the disturbance profile, if any).
+#[inline(always)]
 fn plant_input(
     sc: &Scenario,
     cur: &mut Cursor,
@@ -684,10 +685,11 @@ fn plant_input(
 /// ([`Controller::control_ahead`], limited and disturbed like the real one), for a state-
 /// feedback controller after its step. False when x, y or u is not finite (nothing
 /// recorded).
-fn control_sample<S: Sink + ?Sized>(
+#[inline(always)]
+fn control_sample<C: Controller<f64> + ?Sized, S: Sink + ?Sized>(
     (t, ts): (f64, f64),
     sc: &Scenario,
-    ctrl: &mut dyn Controller<f64>,
+    ctrl: &mut C,
     (x, y, dm): (&[f64], &mut [f64], Option<&[f64]>),
     sg: &mut Signals,
     sink: &mut S,
@@ -712,8 +714,7 @@ fn control_sample<S: Sink + ?Sized>(
         Feedback::State => x,
     };
     ctrl.step(meas, &sg.r, &mut sg.u);
-    let finite = |v: &[f64]| v.iter().all(|e| e.is_finite());
-    if !(finite(x) && finite(y) && finite(&sg.u)) {
+    if !(all_finite(x) & all_finite(y) & all_finite(&sg.u)) {
         return false;
     }
     if !sc.limits.is_none() {
@@ -723,7 +724,7 @@ fn control_sample<S: Sink + ?Sized>(
     plant_input(sc, &mut sg.cursors.1, t, &sg.u, &mut sg.d, input);
     if let (Some(dm), Feedback::State) = (dm, sc.feedback) {
         tiller_core::gemv(dm, input, y, true);
-        if !finite(y) {
+        if !all_finite(y) {
             return false;
         }
     }
@@ -731,9 +732,16 @@ fn control_sample<S: Sink + ?Sized>(
     true
 }
 
-fn prepare(
+/// No NaN or Inf in `v`, without a branch per entry (0·x is ±0 exactly when x is finite,
+/// NaN otherwise).
+#[inline(always)]
+fn all_finite(v: &[f64]) -> bool {
+    v.iter().fold(0.0, |acc, x| acc + 0.0 * x) == 0.0
+}
+
+fn prepare<C: Controller<f64> + ?Sized>(
     plant: &StateSpace,
-    ctrl: &dyn Controller<f64>,
+    ctrl: &C,
     sc: &Scenario,
 ) -> Result<Prepared, ModelError> {
     let ts = plant.ts().ok_or_else(|| {
@@ -795,14 +803,46 @@ fn col_major(m: faer::MatRef<f64>) -> Vec<f64> {
 /// only its indices (nothing stored: the fast path for long and Monte-Carlo runs). The
 /// loop allocates nothing per sample. A NaN/Inf stops the run at that sample
 /// ([`Outcome::diverged_at`]); the sink keeps what came before.
-pub fn simulate<S: Sink + ?Sized>(
+pub fn simulate<C: Controller<f64> + ?Sized, S: Sink + ?Sized>(
     plant: &StateSpace,
-    ctrl: &mut dyn Controller<f64>,
+    ctrl: &mut C,
     sc: &Scenario,
     sink: &mut S,
 ) -> Result<Outcome, ModelError> {
     let pr = prepare(plant, ctrl, sc)?;
-    let (n, m, p) = (plant.n(), plant.m(), plant.p());
+    let dims = (plant.n(), plant.m(), plant.p());
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2 (checked just above).
+        return Ok(unsafe { discrete_loop_avx2(&pr, dims, ctrl, sc, sink) });
+    }
+    Ok(discrete_loop(&pr, dims, ctrl, sc, sink))
+}
+
+/// [`discrete_loop`] compiled for AVX2: the same operations in the same order (no fused
+/// multiply-adds, which would round differently), on four lanes instead of two, so a run
+/// is bit for bit the same on every x86-64 CPU.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn discrete_loop_avx2<C: Controller<f64> + ?Sized, S: Sink + ?Sized>(
+    pr: &Prepared,
+    dims: (usize, usize, usize),
+    ctrl: &mut C,
+    sc: &Scenario,
+    sink: &mut S,
+) -> Outcome {
+    discrete_loop(pr, dims, ctrl, sc, sink)
+}
+
+/// The sample loop of [`simulate`].
+#[inline(always)]
+fn discrete_loop<C: Controller<f64> + ?Sized, S: Sink + ?Sized>(
+    pr: &Prepared,
+    (n, m, p): (usize, usize, usize),
+    ctrl: &mut C,
+    sc: &Scenario,
+    sink: &mut S,
+) -> Outcome {
     let nr = ctrl.n_references();
     let mut rng = sc.noise.as_ref().map(|nz| Rng::new(nz.seed));
     // z = [x(k); u(k) + d(k)], so that x(k+1) = [A | B] z is one product.
@@ -815,7 +855,7 @@ pub fn simulate<S: Sink + ?Sized>(
         sg.yhat = vec![0.0; p];
     }
     let (mut e, mut w, mut ev) = (vec![0.0; pr.q], vec![0.0; pr.q], vec![0.0; p]);
-    let gemv = tiller_core::gemv::<f64>;
+    let gemv = tiller_core::gemv_inline::<f64>;
     for k in 0..sc.n_steps {
         let t = k as f64 * pr.ts;
         let (x, input) = z.split_at_mut(n);
@@ -833,10 +873,10 @@ pub fn simulate<S: Sink + ?Sized>(
             sink,
             input,
         ) {
-            return Ok(Outcome {
+            return Outcome {
                 steps: k,
                 diverged_at: Some(k),
-            });
+            };
         }
         gemv(&pr.ab, &z, &mut xn, false);
         if let Some(rng) = rng.as_mut() {
@@ -850,10 +890,10 @@ pub fn simulate<S: Sink + ?Sized>(
             *xi = tiller_core::Real::flush_subnormal(*v);
         }
     }
-    Ok(Outcome {
+    Outcome {
         steps: sc.n_steps,
         diverged_at: None,
-    })
+    }
 }
 
 /// Runs `n_steps` samples of the discrete `plant` in closed loop with `ctrl` from `x0`,
@@ -1262,4 +1302,53 @@ pub fn simulate_continuous<S: Sink + ?Sized>(
         steps: sc.n_steps,
         diverged_at: None,
     })
+}
+
+#[cfg(all(test, target_arch = "x86_64"))]
+mod tests {
+    use super::*;
+    use crate::linalg::diag;
+
+    /// The AVX2 build of the sample loop must give the baseline's numbers exactly: it
+    /// only widens the lanes, it never fuses or reorders an operation.
+    #[test]
+    fn the_avx2_loop_is_bit_for_bit_the_baseline_loop() {
+        if !std::arch::is_x86_feature_detected!("avx2") {
+            eprintln!("no AVX2 on this CPU: only the baseline loop runs here");
+            return;
+        }
+        let h = crate::plants::helicopter();
+        let q = diag(&[1.0, 1.0, 500.0, 500.0, 500.0, 500.0]);
+        let r = diag(&[1.0, 1.0]);
+        let d = crate::design::lqg_velocity(&h.model, q.as_ref(), r.as_ref(), None, r.as_ref())
+            .unwrap();
+        let noise = Noise::new(h.gamma.clone(), &diag(&h.w_var), &diag(&h.v_var), 7).unwrap();
+        let sc = Scenario {
+            feedback: Feedback::Output,
+            x0: vec![0.1, -0.2, 0.0, 0.0],
+            refs: Profile::steps(vec![(0.0, vec![1.5, 0.4]), (75.0, vec![1.3, 0.5])], 2).unwrap(),
+            n_steps: 3000,
+            noise: Some(noise),
+            limits: Limits::none(),
+            disturbances: Profile::none(),
+        };
+        let run = |avx2: bool| {
+            let mut c = d.runtime();
+            let pr = prepare(&h.model, &c, &sc).unwrap();
+            let mut tr = Trace::with_capacity((4, 2, 2, 2), sc.n_steps);
+            let out = if avx2 {
+                // SAFETY: AVX2 was detected above.
+                unsafe { discrete_loop_avx2(&pr, (4, 2, 2), &mut c, &sc, &mut tr) }
+            } else {
+                discrete_loop(&pr, (4, 2, 2), &mut c, &sc, &mut tr)
+            };
+            assert_eq!(out.steps, sc.n_steps);
+            tr
+        };
+        let (a, b) = (run(false), run(true));
+        assert!(a.y.iter().any(|v| *v != 0.0));
+        assert_eq!(a.y, b.y);
+        assert_eq!(a.u, b.u);
+        assert_eq!(a.x, b.x);
+    }
 }
