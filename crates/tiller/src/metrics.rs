@@ -443,8 +443,10 @@ pub struct RunningIndices {
     stats: Vec<[f64; 3]>,
     /// Per output: IAE, ISE and ITAE integrals.
     integ: Vec<[f64; 3]>,
-    /// The last folded sample: its time and e per output (the trapezoid's left end).
-    last: Option<(f64, Vec<f64>)>,
+    /// The time of the last folded sample (the trapezoid's left end), if any.
+    last_t: Option<f64>,
+    /// Its e per output.
+    last_e: Vec<f64>,
     p: usize,
 }
 
@@ -460,7 +462,8 @@ impl RunningIndices {
             v: vec![0.0; BLOCK * (p + m)],
             stats: vec![[0.0; 3]; p + m],
             integ: vec![[0.0; 3]; p],
-            last: None,
+            last_t: None,
+            last_e: vec![0.0; p],
             p,
         }
     }
@@ -482,7 +485,7 @@ impl RunningIndices {
         let mut w = [0.0; BLOCK];
         let h = |k: usize| match k.checked_sub(1) {
             Some(j) => 0.5 * (t[k] - t[j]),
-            None => self.last.as_ref().map_or(0.0, |(tl, _)| 0.5 * (t[0] - tl)),
+            None => self.last_t.map_or(0.0, |tl| 0.5 * (t[0] - tl)),
         };
         for (k, wk) in w[..len].iter_mut().enumerate() {
             *wk = h(k) + if k + 1 < len { h(k + 1) } else { 0.0 };
@@ -502,15 +505,17 @@ impl RunningIndices {
             st[1] += m2_b + delta * delta * (na * nb / nt);
             st[2] += sq;
             if let Some(ig) = integ {
-                let el = self.last.as_ref().map_or(0.0, |(_, e)| e[c]);
-                let tl = self.last.as_ref().map_or(0.0, |(tl, _)| *tl);
+                // h0 is 0 before the first block, so these ends then add nothing.
+                let (el, tl) = (self.last_e[c], self.last_t.unwrap_or(0.0));
                 ig[0] += iae + h0 * el.abs();
                 ig[1] += ise + h0 * (el * el);
                 ig[2] += itae + h0 * (tl * el.abs());
             }
         }
-        let last_e = (0..self.p).map(|i| self.v[i * BLOCK + len - 1]).collect();
-        self.last = Some((t[len - 1], last_e));
+        for (i, e) in self.last_e.iter_mut().enumerate() {
+            *e = self.v[i * BLOCK + len - 1];
+        }
+        self.last_t = Some(t[len - 1]);
         self.n += len;
         self.len = 0;
     }
