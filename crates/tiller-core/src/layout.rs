@@ -183,8 +183,6 @@ fn panel<R: crate::Real, const B: usize, const G: usize>(
 ) {
     let y = &mut y[..B];
     let cols = x.len();
-    // One check for every column read below.
-    assert!(r0 + B <= ld && m.len() >= ld * cols);
     let mut s = [[R::ZERO; B]; G];
     if acc {
         s[0].copy_from_slice(y);
