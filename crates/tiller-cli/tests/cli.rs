@@ -1484,6 +1484,44 @@ fn simulate_open_loop_and_nonlinear_plants() {
     // u = 0, 1, 2: y(0) = 0, y(1) = 1, x(2) = 0.5·0 + 1 → y(2) = 0.5 + 2.
     assert_eq!(v["y_final"][0], 2.5);
     assert!(v["step_info"].is_null(), "a ramp is not a step");
+    // Open-loop noise: x(k+1) = 0.5 x(k) + w(k), y(k) = x(k) + v(k) with zero input, so
+    // var y = σw²/(1 − 0.25) + σv² = 0.01/0.75 + 0.04; the same seed gives the same run.
+    let noisy = |seed: u64| {
+        bad(
+            &format!("ol_noisy_{seed}.toml"),
+            &format!("[model]\ndomain = \"discrete\"\nts = 1\na = [[0.5]]\nb = [[1.0]]\nc = [[1.0]]\n[model.noise]\nw_var = [0.01]\nv_var = [0.04]\n[simulation]\nt_final = 20000\ninputs = [{{ t = 0, u = [0] }}]\nnoise = true\nseed = {seed}\n"),
+        )
+    };
+    let ys = |seed: u64| {
+        let csv =
+            std::env::temp_dir().join(format!("tiller-ol-noise-{seed}-{}.csv", std::process::id()));
+        let r = tiller(&[
+            "simulate",
+            noisy(seed).to_str().unwrap(),
+            "--csv",
+            csv.to_str().unwrap(),
+        ]);
+        assert_eq!(r.code, 0, "{}", r.stderr);
+        assert!(r.stdout.contains("with noise"), "{}", r.stdout);
+        let text = std::fs::read_to_string(&csv).unwrap();
+        let _ = std::fs::remove_file(&csv);
+        assert!(text.starts_with("t,y_0,u_0,x_0\n"), "no reference columns");
+        text.lines()
+            .skip(1)
+            .map(|l| l.split(',').nth(1).unwrap().parse::<f64>().unwrap())
+            .collect::<Vec<f64>>()
+    };
+    let (a, b, c) = (ys(4), ys(4), ys(5));
+    assert_eq!(a, b);
+    assert_ne!(a, c);
+    let var = a.iter().map(|y| y * y).sum::<f64>() / a.len() as f64;
+    let want = 0.01 / 0.75 + 0.04;
+    assert!(
+        (var / want - 1.0).abs() < 0.05,
+        "var y = {var}, want {want}"
+    );
+    let v = json_of(&["simulate", noisy(4).to_str().unwrap(), "--json"]);
+    assert_eq!(v["noise"], true);
     // Bad open-loop input.
     let base =
         "[model]\ndomain = \"continuous\"\na = [[-1.0]]\nb = [[1.0]]\nc = [[1.0]]\n[simulation]\n";
@@ -1496,7 +1534,17 @@ fn simulate_open_loop_and_nonlinear_plants() {
         (
             "ol_noise.toml",
             "ts = 0.1\nt_final = 1\nnoise = true\n",
-            "simulation.noise: is for a closed loop",
+            "model.noise: missing: noise = true needs [model.noise]",
+        ),
+        (
+            "ol_seed.toml",
+            "ts = 0.1\nt_final = 1\nseed = 3\n",
+            "simulation.seed: has no effect without noise = true",
+        ),
+        (
+            "ol_runs.toml",
+            "ts = 0.1\nt_final = 1\nruns = 3\n",
+            "simulation.runs: is for a closed loop",
         ),
         (
             "ol_u.toml",

@@ -107,6 +107,121 @@ pub fn gemv_inline<R: crate::Real>(m: &[R], x: &[R], y: &mut [R], acc: bool) {
     }
 }
 
+/// [`gemv`] for a matrix whose size is a compile-time constant: M column-major as COLS
+/// columns of ROWS entries (`m[j]` is column j). The same kernel and the same order of
+/// additions as [`gemv`], so both give the same numbers bit for bit; with the sizes known
+/// the product unrolls completely (the form of a loop whose sizes are fixed, as on a
+/// microcontroller).
+///
+/// ```
+/// // M = [[1, 2], [3, 4]]: columns [1, 3] and [2, 4].
+/// let mut y = [1.0, 1.0];
+/// tiller_core::gemv_fixed(&[[1.0, 3.0], [2.0, 4.0]], &[1.0, 1.0], &mut y, true);
+/// assert_eq!(y, [4.0, 8.0]);
+/// ```
+#[inline(always)]
+pub fn gemv_fixed<R: crate::Real, const ROWS: usize, const COLS: usize>(
+    m: &[[R; ROWS]; COLS],
+    x: &[R; COLS],
+    y: &mut [R; ROWS],
+    acc: bool,
+) {
+    // The accumulator sets of gemv's dispatch (a constant condition: one arm survives).
+    if ROWS == 0 {
+    } else if ROWS <= 4 {
+        full::<R, ROWS, 4>(m.as_flattened(), x, y, acc)
+    } else if ROWS <= 16 {
+        full::<R, ROWS, 2>(m.as_flattened(), x, y, acc)
+    } else {
+        tall(m.as_flattened(), x, y, acc)
+    }
+}
+
+/// y = M₁ x₁ + M₂ x₂ + … for blocks of compile-time size sharing ROWS rows, accumulated
+/// column by column into G interleaved sets as [`gemv`] does for one matrix: column j of
+/// the concatenation [M₁ M₂ …] goes to set j mod G. So [`Columns::add`] of the blocks in
+/// turn sums in exactly the order of `gemv` on the concatenated matrix with G sets (G = 4
+/// up to 4 rows, 2 up to 16), up to the sign of an exact zero: a set starts from its first
+/// product instead of from +0, which saves an addition per set (0 + (−0) is +0).
+///
+/// ```
+/// use tiller_core::Columns;
+/// // [1 2 | 3] [1; 1 | 2] = 1 + 2 + 6.
+/// let mut c = Columns::<f64, 1, 4>::new();
+/// c.add(&[[1.0], [2.0]], &[1.0, 1.0]);
+/// c.add(&[[3.0]], &[2.0]);
+/// assert_eq!(c.finish(), [9.0]);
+/// ```
+#[derive(Clone, Debug)]
+pub struct Columns<R: crate::Real, const ROWS: usize, const G: usize> {
+    s: [[R; ROWS]; G],
+    /// Columns added so far.
+    j: usize,
+    /// Set 0 started from a given y.
+    from_y: bool,
+}
+
+impl<R: crate::Real, const ROWS: usize, const G: usize> Default for Columns<R, ROWS, G> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<R: crate::Real, const ROWS: usize, const G: usize> Columns<R, ROWS, G> {
+    /// An empty sum.
+    #[inline(always)]
+    pub fn new() -> Self {
+        assert!(G > 0, "Columns needs at least one accumulator set");
+        Columns {
+            s: [[R::ZERO; ROWS]; G],
+            j: 0,
+            from_y: false,
+        }
+    }
+
+    /// A sum starting from y (gemv's `acc`).
+    #[inline(always)]
+    pub fn from_y(y: &[R; ROWS]) -> Self {
+        let mut c = Self::new();
+        c.s[0] = *y;
+        c.from_y = true;
+        c
+    }
+
+    /// Adds M x, M column-major (`m[j]` is column j).
+    #[inline(always)]
+    pub fn add<const C: usize>(&mut self, m: &[[R; ROWS]; C], x: &[R; C]) {
+        for (col, xj) in m.iter().zip(x) {
+            let g = self.j % G;
+            let fresh = self.j < G && !(g == 0 && self.from_y);
+            let sg = &mut self.s[g];
+            for i in 0..ROWS {
+                sg[i] = if fresh {
+                    col[i] * *xj
+                } else {
+                    sg[i] + col[i] * *xj
+                };
+            }
+            self.j += 1;
+        }
+    }
+
+    /// Counts `n` columns without adding them: where [`gemv`] would multiply a block of
+    /// zeros, so the later columns land in the same sets.
+    #[inline(always)]
+    pub fn skip(&mut self, n: usize) {
+        self.j += n;
+    }
+
+    /// The sum: the sets added pairwise as [`gemv`] joins them.
+    #[inline(always)]
+    pub fn finish(&self) -> [R; ROWS] {
+        let mut y = [R::ZERO; ROWS];
+        join(&self.s, &mut y);
+        y
+    }
+}
+
 /// [`gemv`] for more than 16 rows: panels of eight, then the rest one row at a time.
 #[inline(never)]
 fn tall<R: crate::Real>(m: &[R], x: &[R], y: &mut [R], acc: bool) {
@@ -254,6 +369,74 @@ pub(crate) mod tests {
                     }
                 }
             }
+        }
+    }
+
+    /// gemv_fixed against gemv, bit for bit, over shapes on both sides of the dispatch.
+    #[test]
+    fn gemv_fixed_is_gemv_bit_for_bit() {
+        fn check<const R: usize, const C: usize>(st: &mut u64) {
+            let mut m = [[0.0f64; R]; C];
+            m.iter_mut().flatten().for_each(|v| *v = lcg(st));
+            let x: [f64; C] = core::array::from_fn(|_| lcg(st));
+            let y0: [f64; R] = core::array::from_fn(|_| lcg(st));
+            for acc in [false, true] {
+                let (mut a, mut b) = (y0, y0);
+                gemv_fixed(&m, &x, &mut a, acc);
+                gemv(m.as_flattened(), &x, &mut b, acc);
+                assert_eq!(a, b, "{R}x{C} acc={acc}");
+            }
+        }
+        let mut st = 3;
+        check::<0, 3>(&mut st);
+        check::<1, 1>(&mut st);
+        check::<2, 7>(&mut st);
+        check::<4, 5>(&mut st);
+        check::<5, 0>(&mut st);
+        check::<6, 8>(&mut st);
+        check::<10, 12>(&mut st);
+        check::<16, 9>(&mut st);
+        check::<19, 4>(&mut st);
+    }
+
+    /// Columns over blocks against gemv of the concatenated matrix, bit for bit.
+    #[test]
+    fn columns_sum_as_gemv_of_the_concatenation() {
+        fn check<const R: usize, const G: usize, const C1: usize, const C2: usize>(
+            st: &mut u64,
+            acc: bool,
+        ) {
+            let mut m1 = [[0.0f64; R]; C1];
+            let mut m2 = [[0.0f64; R]; C2];
+            m1.iter_mut().flatten().for_each(|v| *v = lcg(st));
+            m2.iter_mut().flatten().for_each(|v| *v = lcg(st));
+            let x1: [f64; C1] = core::array::from_fn(|_| lcg(st));
+            let x2: [f64; C2] = core::array::from_fn(|_| lcg(st));
+            let y0: [f64; R] = core::array::from_fn(|_| lcg(st));
+            let mut c = if acc {
+                Columns::<f64, R, G>::from_y(&y0)
+            } else {
+                Columns::new()
+            };
+            c.add(&m1, &x1);
+            c.add(&m2, &x2);
+            let mut m: Vec<f64> = m1.as_flattened().to_vec();
+            m.extend_from_slice(m2.as_flattened());
+            let mut x = x1.to_vec();
+            x.extend_from_slice(&x2);
+            let mut want = y0;
+            gemv(&m, &x, &mut want, acc);
+            assert_eq!(c.finish(), want, "{R} rows, {C1}+{C2} columns, acc={acc}");
+        }
+        let mut st = 9;
+        for acc in [false, true] {
+            check::<1, 4, 3, 2>(&mut st, acc);
+            check::<2, 4, 6, 0>(&mut st, acc);
+            check::<2, 4, 1, 1>(&mut st, acc);
+            check::<4, 4, 5, 7>(&mut st, acc);
+            check::<6, 2, 6, 2>(&mut st, acc);
+            check::<8, 2, 8, 4>(&mut st, acc);
+            check::<16, 2, 3, 0>(&mut st, acc);
         }
     }
 

@@ -22,13 +22,15 @@ extern crate std;
 mod dlqti;
 mod layout;
 mod lqg;
+mod lqg_fixed;
 mod lqi;
 mod real;
 mod state_feedback;
 
 pub use dlqti::Dlqti;
-pub use layout::{dot, gemv, gemv_inline};
+pub use layout::{dot, gemv, gemv_fixed, gemv_inline, Columns};
 pub use lqg::{BadBlock, Lqg};
+pub use lqg_fixed::LqgFixed;
 pub use lqi::Lqi;
 pub use real::Real;
 pub use state_feedback::{StateFeedback, StateFeedbackBuf};

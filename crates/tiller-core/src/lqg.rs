@@ -54,6 +54,54 @@ pub struct Lqg<R: Real, S: AsRef<[R]> + AsMut<[R]>> {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct BadBlock(pub &'static str);
 
+/// A design as [`Lqg::load`] takes it (row-major blocks), its lengths checked.
+pub(crate) struct Design<'a> {
+    na: usize,
+    m: usize,
+    p: usize,
+    /// K, K_y, P_c, A_a, B_a, C_a, L.
+    b: [&'a [f64]; 7],
+}
+
+impl<'a> Design<'a> {
+    /// The blocks K, K_y, P_c, A_a, B_a, C_a, L for (n_a, m, p).
+    pub(crate) fn new(
+        (na, m, p): (usize, usize, usize),
+        b: [&'a [f64]; 7],
+    ) -> Result<Self, BadBlock> {
+        let names = ["K", "Ky", "Pc", "Aa", "Ba", "Ca", "L"];
+        let lens = [m * na, m * p, m * m, na * na, na * m, p * na, na * p];
+        for ((name, src), len) in names.iter().zip(&b).zip(lens) {
+            if src.len() != len {
+                return Err(BadBlock(name));
+            }
+        }
+        Ok(Design { na, m, p, b })
+    }
+
+    /// Entry (i, j) of the combined matrix M, its products formed in f64.
+    pub(crate) fn entry(&self, i: usize, j: usize) -> f64 {
+        let (na, m, p) = (self.na, self.m, self.p);
+        let [k, ky, pc, aa, ba, ca, l] = self.b;
+        let sum = |len: usize, f: &dyn Fn(usize) -> f64| (0..len).map(f).sum::<f64>();
+        let kx = |i: usize, j: usize| k[i * na + j];
+        match (i.checked_sub(na), j.checked_sub(na)) {
+            // x̂ rows: x̂, y and r columns.
+            (None, None) => {
+                aa[i * na + j]
+                    - sum(m, &|q| ba[i * m + q] * kx(q, j))
+                    - sum(p, &|q| l[i * p + q] * ca[q * na + j])
+            }
+            (None, Some(jy)) if jy < p => l[i * p + jy],
+            (None, Some(jy)) => sum(m, &|q| ba[i * m + q] * ky[q * p + (jy - p)]),
+            // Δ(P_c u) rows.
+            (Some(iu), None) => -sum(m, &|q| pc[iu * m + q] * kx(q, j)),
+            (Some(_), Some(jy)) if jy < p => 0.0,
+            (Some(iu), Some(jy)) => sum(m, &|q| pc[iu * m + q] * ky[q * p + (jy - p)]),
+        }
+    }
+}
+
 impl<R: Real, S: AsRef<[R]> + AsMut<[R]>> Lqg<R, S> {
     /// Numbers the buffer must hold for n_a augmented states, m inputs, p outputs.
     pub const fn storage_len(na: usize, m: usize, p: usize) -> usize {
@@ -91,43 +139,13 @@ impl<R: Real, S: AsRef<[R]> + AsMut<[R]>> Lqg<R, S> {
         l: &[f64],
     ) -> Result<(), BadBlock> {
         let (na, m, p) = (self.na, self.m, self.p);
-        let sizes = [
-            ("K", k, m * na),
-            ("Ky", ky, m * p),
-            ("Pc", pc, m * m),
-            ("Aa", aa, na * na),
-            ("Ba", ba, na * m),
-            ("Ca", ca, p * na),
-            ("L", l, na * p),
-        ];
-        for (name, src, len) in sizes {
-            if src.len() != len {
-                return Err(BadBlock(name));
-            }
-        }
-        // Row-major sources; products formed in f64.
-        let sum = |len: usize, f: &dyn Fn(usize) -> f64| (0..len).map(f).sum::<f64>();
-        let kx = |i: usize, j: usize| k[i * na + j];
+        let d = Design::new((na, m, p), [k, ky, pc, aa, ba, ca, l])?;
         let (rows, cols) = (na + m, na + 2 * p);
         let lay = layout(na, m, p);
         let mm = &mut self.buf.as_mut()[lay.start[M_]..lay.start[S_]];
         for i in 0..rows {
             for j in 0..cols {
-                let v = match (i.checked_sub(na), j.checked_sub(na)) {
-                    // x̂ rows: x̂, y and r columns.
-                    (None, None) => {
-                        aa[i * na + j]
-                            - sum(m, &|q| ba[i * m + q] * kx(q, j))
-                            - sum(p, &|q| l[i * p + q] * ca[q * na + j])
-                    }
-                    (None, Some(jy)) if jy < p => l[i * p + jy],
-                    (None, Some(jy)) => sum(m, &|q| ba[i * m + q] * ky[q * p + (jy - p)]),
-                    // Δ(P_c u) rows.
-                    (Some(iu), None) => -sum(m, &|q| pc[iu * m + q] * kx(q, j)),
-                    (Some(_), Some(jy)) if jy < p => 0.0,
-                    (Some(iu), Some(jy)) => sum(m, &|q| pc[iu * m + q] * ky[q * p + (jy - p)]),
-                };
-                mm[j * rows + i] = R::from_f64(v);
+                mm[j * rows + i] = R::from_f64(d.entry(i, j));
             }
         }
         let cam = &mut self.buf.as_mut()[lay.start[CA_]..];

@@ -34,7 +34,14 @@ fn main() {
         t.reps
     );
     for (what, r) in [
-        ("closed loop, LQG", tiller::bench::bench_closed_loop(2.0)),
+        (
+            "closed loop, LQG, compile-time sizes",
+            tiller::bench::bench_closed_loop(2.0, true),
+        ),
+        (
+            "closed loop, LQG, run-time sizes",
+            tiller::bench::bench_closed_loop(2.0, false),
+        ),
         (
             "Monte Carlo, helicopter LQG",
             tiller::bench::bench_monte_carlo(2.0),

@@ -182,6 +182,10 @@ pub struct SimRow {
     pub steps: usize,
     /// Runs per repetition (1, or the Monte-Carlo count).
     pub runs: usize,
+    /// "run-time" ([`crate::sim::simulate`] with [`tiller_core::Lqg`], as the CLI runs a
+    /// file) or "compile-time" ([`crate::sim::simulate_fixed`] with
+    /// [`tiller_core::LqgFixed`], sizes fixed in the code).
+    pub sizes: &'static str,
     /// Timing of one repetition.
     pub timing: Timing,
 }
@@ -189,14 +193,27 @@ pub struct SimRow {
 /// The closed-loop workload: a seeded random stable plant (n = 6, m = 2, p = 2, spectral
 /// radius 0.9, Ts = 0.01) under its velocity-form LQG, 10⁶ samples, step references, the
 /// indices accumulated on the fly ([`crate::metrics::RunningIndices`], nothing stored).
-pub fn bench_closed_loop(budget_s: f64) -> SimRow {
-    let (plant, mut rt, sc) = closed_loop_workload(1_000_000);
+/// With `fixed`, the same loop with its sizes fixed at compile time
+/// ([`crate::sim::simulate_fixed`] and [`tiller_core::LqgFixed`]); otherwise with run-time
+/// sizes, as `tiller simulate` runs a file.
+pub fn bench_closed_loop(budget_s: f64, fixed: bool) -> SimRow {
+    let (plant, d, sc) = closed_loop_design(1_000_000);
     let (m, p) = (plant.m(), plant.p());
+    let mut dynamic = d.runtime();
+    let mut fixed_rt = d
+        .runtime_fixed::<f64, 8, 2, 2>()
+        .expect("the workload is n = 6, m = 2, p = 2");
     let timing = time(
         || {
-            tiller_core::Controller::reset(&mut rt);
             let mut acc = crate::metrics::RunningIndices::new(p, m, true);
-            crate::sim::simulate(&plant, &mut rt, &sc, &mut acc).expect("the loop runs");
+            if fixed {
+                tiller_core::Controller::reset(&mut fixed_rt);
+                crate::sim::simulate_fixed::<6, 2, 2, _, _>(&plant, &mut fixed_rt, &sc, &mut acc)
+            } else {
+                tiller_core::Controller::reset(&mut dynamic);
+                crate::sim::simulate(&plant, &mut dynamic, &sc, &mut acc)
+            }
+            .expect("the loop runs");
             std::hint::black_box(acc.finish());
         },
         budget_s,
@@ -208,6 +225,7 @@ pub fn bench_closed_loop(budget_s: f64) -> SimRow {
         p,
         steps: sc.n_steps,
         runs: 1,
+        sizes: if fixed { "compile-time" } else { "run-time" },
         timing,
     }
 }
@@ -221,6 +239,14 @@ pub fn closed_loop_workload(
     tiller_core::Lqg<f64, Vec<f64>>,
     crate::sim::Scenario,
 ) {
+    let (plant, d, sc) = closed_loop_design(steps);
+    (plant, d.runtime(), sc)
+}
+
+/// [`closed_loop_workload`] with the design itself (for either runtime).
+pub fn closed_loop_design(
+    steps: usize,
+) -> (StateSpace, crate::design::LqgDesign, crate::sim::Scenario) {
     let (n, m, p) = (6, 2, 2);
     let mut r = Rng::new(3);
     let a = randn_with_radius(&mut r, n, 0.9);
@@ -245,7 +271,7 @@ pub fn closed_loop_workload(
         limits: crate::sim::Limits::none(),
         disturbances: crate::sim::Profile::none(),
     };
-    (plant, d.runtime(), sc)
+    (plant, d, sc)
 }
 
 /// The Monte-Carlo workload: 100 noisy runs of the helicopter LQG experiment (3000 samples
@@ -290,6 +316,7 @@ pub fn bench_monte_carlo(budget_s: f64) -> SimRow {
         p: 2,
         steps,
         runs,
+        sizes: "run-time",
         timing,
     }
 }
@@ -323,6 +350,7 @@ pub fn bench_nonlinear(budget_s: f64, kinematics: bool) -> SimRow {
         p: 3,
         steps,
         runs: 1,
+        sizes: "run-time",
         timing,
     }
 }

@@ -377,6 +377,22 @@ const BLOCK: usize = 128;
 /// the weighted integrand sums Σ W|e|, Σ W e², Σ W t|e| (see [`RunningIndices::fold`]).
 /// Four lanes (samples k mod 4) so that consecutive additions do not wait for each other
 /// and the loop vectorises.
+/// [`block_sums`] in its AVX2 build when the CPU has AVX2: the same operations in the
+/// same order on wider lanes (no fused multiply-adds), so the same numbers bit for bit.
+fn block_sums_best(v: &[f64], w: &[f64], t: &[f64], shift: f64, error: bool) -> [f64; 6] {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        #[target_feature(enable = "avx2")]
+        unsafe fn avx2(v: &[f64], w: &[f64], t: &[f64], shift: f64, error: bool) -> [f64; 6] {
+            block_sums(v, w, t, shift, error)
+        }
+        // SAFETY: the CPU has AVX2 (checked just above).
+        return unsafe { avx2(v, w, t, shift, error) };
+    }
+    block_sums(v, w, t, shift, error)
+}
+
+#[inline(always)]
 fn block_sums(v: &[f64], w: &[f64], t: &[f64], shift: f64, error: bool) -> [f64; 6] {
     let mut s = [[0.0f64; 4]; 6];
     let add = |s: &mut [[f64; 4]; 6], l: usize, x: f64, w: f64, t: f64| {
@@ -476,6 +492,7 @@ impl RunningIndices {
     /// Integrals: the trapezoids of the segments ending in the block are Σ W_k f_k plus
     /// h_0 f(previous sample), with h_k = (t_k − t_{k−1})/2, W_k = h_k + h_{k+1} and
     /// W_last = h_last, so one weight per sample serves every channel.
+    #[inline(never)]
     fn fold(&mut self) {
         let len = self.len;
         if len == 0 {
@@ -497,7 +514,7 @@ impl RunningIndices {
         for (c, st) in self.stats.iter_mut().enumerate() {
             let v = &self.v[c * BLOCK..c * BLOCK + len];
             let integ = self.integ.get_mut(c);
-            let [s1, s2, sq, iae, ise, itae] = block_sums(v, w, t, v[0], integ.is_some());
+            let [s1, s2, sq, iae, ise, itae] = block_sums_best(v, w, t, v[0], integ.is_some());
             let mean_b = v[0] + s1 / nb;
             let m2_b = (s2 - s1 * (s1 / nb)).max(0.0);
             let delta = mean_b - st[0];
@@ -542,7 +559,9 @@ impl RunningIndices {
 }
 
 impl crate::sim::Sink for RunningIndices {
-    #[inline]
+    // Inlined into the simulator's loop: a few stores per sample (the fold is a call
+    // once per block).
+    #[inline(always)]
     fn sample(&mut self, t: f64, r: &[f64], y: &[f64], u: &[f64], _x: &[f64]) {
         let k = self.len;
         self.t[k] = t;

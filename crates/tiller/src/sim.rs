@@ -194,12 +194,18 @@ impl Profile {
     /// out ← r(t), for nondecreasing t along a run. The cursor remembers the segment, so a
     /// run of N samples over P breakpoints costs O(N + P), not O(N·P), and it skips the
     /// work while a flat segment (a step) lasts.
+    #[inline(always)]
     fn fill(&self, cur: &mut Cursor, t: f64, out: &mut [f64]) {
         // Half a nanosecond of slack so a step at t = k·Ts lands on sample k despite roundoff.
-        let tt = t + 5e-10;
-        if tt < cur.until {
-            return;
+        if t + 5e-10 >= cur.until {
+            self.fill_segment(cur, t, out);
         }
+    }
+
+    /// [`Profile::fill`] past the time until which the last values hold.
+    #[inline(never)]
+    fn fill_segment(&self, cur: &mut Cursor, t: f64, out: &mut [f64]) {
+        let tt = t + 5e-10;
         let due = |i: usize| self.points.get(i).is_some_and(|p| p.0 <= tt);
         if !due(cur.i) {
             // Before the first breakpoint: zero until it.
@@ -571,13 +577,11 @@ pub struct Outcome {
     pub diverged_at: Option<usize>,
 }
 
-/// The plant's matrices column-major (for [`tiller_core::gemv`]), checked against the
-/// controller and the scenario: [A | B] side by side, so one product gives A x + B u.
+/// What a loop needs besides the plant's A, B, C (see [`PlantKernel`]), checked against
+/// the controller and the scenario; matrices column-major (for [`tiller_core::gemv`]).
 struct Prepared {
-    ab: Vec<f64>,
     /// D, when nonzero.
     d: Option<Vec<f64>>,
-    c: Vec<f64>,
     g: Vec<f64>,
     lw: Vec<f64>,
     lv: Vec<f64>,
@@ -632,27 +636,147 @@ fn check_sizes<C: Controller<f64> + ?Sized>(
 
 /// Per-sample buffers of a loop: reference, control (as applied), previous applied
 /// control and disturbance.
-struct Signals {
+struct Signals<U> {
     /// Segment cursors of the reference and the disturbance.
     cursors: (Cursor, Cursor),
     r: Vec<f64>,
-    u: Vec<f64>,
-    u_prev: Vec<f64>,
-    d: Vec<f64>,
+    u: U,
+    u_prev: U,
+    d: U,
     /// The output estimate, when the controller has an observer (else empty).
     yhat: Vec<f64>,
 }
 
-impl Signals {
-    fn new(nr: usize, m: usize) -> Signals {
+impl<U: Clone> Signals<U> {
+    fn new(nr: usize, zero: U) -> Signals<U> {
         Signals {
             yhat: Vec::new(),
             cursors: (Cursor::new(), Cursor::new()),
             r: vec![0.0; nr],
-            u: vec![0.0; m],
-            u_prev: vec![0.0; m],
-            d: vec![0.0; m],
+            u: zero.clone(),
+            u_prev: zero.clone(),
+            d: zero,
         }
+    }
+}
+
+/// A vector of a loop: a `Vec` for run-time sizes, an array for compile-time ones.
+trait Buf: AsRef<[f64]> + AsMut<[f64]> + Clone {}
+impl<T: AsRef<[f64]> + AsMut<[f64]> + Clone> Buf for T {}
+
+/// The plant's side of a discrete loop: its state, input and output vectors and the
+/// products y = C x and x(k+1) = A x + B v. Two forms, run-time sizes ([`DynPlant`]) and
+/// compile-time sizes ([`FixedPlant`]), so one sample loop serves both and the second
+/// unrolls completely.
+trait PlantKernel {
+    type X: Buf;
+    type U: Buf;
+    type Y: Buf;
+    fn zeros(&self) -> (Self::X, Self::U, Self::Y);
+    /// y ← C x.
+    fn output(&self, x: &Self::X, y: &mut Self::Y);
+    /// xn ← A x + B v, summed as one product [A | B] [x; v].
+    fn advance(&mut self, x: &Self::X, v: &Self::U, xn: &mut Self::X);
+}
+
+/// [A | B] and C column-major with run-time sizes.
+struct DynPlant {
+    ab: Vec<f64>,
+    c: Vec<f64>,
+    /// [x; v] for the product.
+    z: Vec<f64>,
+    dims: (usize, usize, usize),
+}
+
+impl DynPlant {
+    fn new(plant: &StateSpace) -> DynPlant {
+        let mut ab = col_major(plant.a());
+        ab.extend(col_major(plant.b()));
+        DynPlant {
+            ab,
+            c: col_major(plant.c()),
+            z: vec![0.0; plant.n() + plant.m()],
+            dims: (plant.n(), plant.m(), plant.p()),
+        }
+    }
+}
+
+impl PlantKernel for DynPlant {
+    type X = Vec<f64>;
+    type U = Vec<f64>;
+    type Y = Vec<f64>;
+    fn zeros(&self) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+        let (n, m, p) = self.dims;
+        (vec![0.0; n], vec![0.0; m], vec![0.0; p])
+    }
+    #[inline(always)]
+    fn output(&self, x: &Vec<f64>, y: &mut Vec<f64>) {
+        tiller_core::gemv_inline(&self.c, x, y, false);
+    }
+    #[inline(always)]
+    fn advance(&mut self, x: &Vec<f64>, v: &Vec<f64>, xn: &mut Vec<f64>) {
+        let (zx, zv) = self.z.split_at_mut(x.len());
+        zx.copy_from_slice(x);
+        zv.copy_from_slice(v);
+        tiller_core::gemv_inline(&self.ab, &self.z, xn, false);
+    }
+}
+
+/// A, B, C as arrays of columns, N states, M inputs, P outputs.
+struct FixedPlant<const N: usize, const M: usize, const P: usize> {
+    a: [[f64; N]; N],
+    b: [[f64; N]; M],
+    c: [[f64; P]; N],
+}
+
+impl<const N: usize, const M: usize, const P: usize> FixedPlant<N, M, P> {
+    /// None when the plant is not N × M × P.
+    fn new(plant: &StateSpace) -> Option<Self> {
+        if (plant.n(), plant.m(), plant.p()) != (N, M, P) {
+            return None;
+        }
+        fn cols<const H: usize, const W: usize>(m: faer::MatRef<f64>) -> [[f64; H]; W] {
+            core::array::from_fn(|j| core::array::from_fn(|i| m[(i, j)]))
+        }
+        Some(FixedPlant {
+            a: cols(plant.a()),
+            b: cols(plant.b()),
+            c: cols(plant.c()),
+        })
+    }
+}
+
+impl<const N: usize, const M: usize, const P: usize> FixedPlant<N, M, P> {
+    /// A x + B v with G accumulator sets.
+    #[inline(always)]
+    fn sum<const G: usize>(&self, x: &[f64; N], v: &[f64; M]) -> [f64; N] {
+        let mut c = tiller_core::Columns::<f64, N, G>::new();
+        c.add(&self.a, x);
+        c.add(&self.b, v);
+        c.finish()
+    }
+}
+
+impl<const N: usize, const M: usize, const P: usize> PlantKernel for FixedPlant<N, M, P> {
+    type X = [f64; N];
+    type U = [f64; M];
+    type Y = [f64; P];
+    fn zeros(&self) -> ([f64; N], [f64; M], [f64; P]) {
+        ([0.0; N], [0.0; M], [0.0; P])
+    }
+    #[inline(always)]
+    fn output(&self, x: &[f64; N], y: &mut [f64; P]) {
+        tiller_core::gemv_fixed(&self.c, x, y, false);
+    }
+    #[inline(always)]
+    fn advance(&mut self, x: &[f64; N], v: &[f64; M], xn: &mut [f64; N]) {
+        // gemv's accumulator sets for N rows (4 up to 4 rows, else 2): the order of
+        // DynPlant's product, so both kernels give the same numbers for N <= 16.
+        *xn = if N <= 4 {
+            self.sum::<4>(x, v)
+        } else {
+            self.sum::<2>(x, v)
+        };
     }
 }
 
@@ -686,57 +810,70 @@ fn plant_input(
 /// feedback controller after its step. False when x, y or u is not finite (nothing
 /// recorded).
 #[inline(always)]
-fn control_sample<C: Controller<f64> + ?Sized, S: Sink + ?Sized>(
+fn control_sample<C: Controller<f64> + ?Sized, S: Sink + ?Sized, U: Buf>(
     (t, ts): (f64, f64),
     sc: &Scenario,
     ctrl: &mut C,
     (x, y, dm): (&[f64], &mut [f64], Option<&[f64]>),
-    sg: &mut Signals,
+    sg: &mut Signals<U>,
     sink: &mut S,
     input: &mut [f64],
 ) -> bool {
-    sc.refs.fill(&mut sg.cursors.0, t, &mut sg.r);
-    if !sg.yhat.is_empty() && ctrl.output_estimate(&mut sg.yhat) {
-        sink.estimate(&sg.yhat, ctrl.state_estimate());
+    let Signals {
+        cursors,
+        r,
+        u,
+        u_prev,
+        d,
+        yhat,
+    } = sg;
+    let (u, u_prev, d) = (u.as_mut(), u_prev.as_mut(), d.as_mut());
+    sc.refs.fill(&mut cursors.0, t, r);
+    if !yhat.is_empty() && ctrl.output_estimate(yhat) {
+        sink.estimate(yhat, ctrl.state_estimate());
     }
     if let (Some(dm), Feedback::Output) = (dm, sc.feedback) {
         // prepare() checked that the controller announces u(k) ahead of y(k).
-        ctrl.control_ahead(&sg.r, &mut sg.u);
+        ctrl.control_ahead(r, u);
         if !sc.limits.is_none() {
-            sc.limits.apply(&mut sg.u, &sg.u_prev, ts);
+            sc.limits.apply(u, u_prev, ts);
         }
-        let mut cur = sg.cursors.1;
-        plant_input(sc, &mut cur, t, &sg.u, &mut sg.d, input);
+        let mut cur = cursors.1;
+        plant_input(sc, &mut cur, t, u, d, input);
         tiller_core::gemv(dm, input, y, true);
     }
     let meas: &[f64] = match sc.feedback {
         Feedback::Output => y,
         Feedback::State => x,
     };
-    ctrl.step(meas, &sg.r, &mut sg.u);
-    if !(all_finite(x) & all_finite(y) & all_finite(&sg.u)) {
+    ctrl.step(meas, r, u);
+    if !(all_finite(x) & all_finite(y) & all_finite(u)) {
         return false;
     }
     if !sc.limits.is_none() {
-        sc.limits.apply(&mut sg.u, &sg.u_prev, ts);
-        sg.u_prev.copy_from_slice(&sg.u);
+        sc.limits.apply(u, u_prev, ts);
+        u_prev.copy_from_slice(u);
     }
-    plant_input(sc, &mut sg.cursors.1, t, &sg.u, &mut sg.d, input);
+    plant_input(sc, &mut cursors.1, t, u, d, input);
     if let (Some(dm), Feedback::State) = (dm, sc.feedback) {
         tiller_core::gemv(dm, input, y, true);
         if !all_finite(y) {
             return false;
         }
     }
-    sink.sample(t, &sg.r, y, &sg.u, x);
+    sink.sample(t, r, y, u, x);
     true
 }
 
-/// No NaN or Inf in `v`, without a branch per entry (0·x is ±0 exactly when x is finite,
-/// NaN otherwise).
+/// No NaN or Inf in `v`, without a branch per entry: an entry is not finite exactly when
+/// its exponent bits are all ones (integer operations, which leave the floating-point
+/// units to the loop's arithmetic).
 #[inline(always)]
 fn all_finite(v: &[f64]) -> bool {
-    v.iter().fold(0.0, |acc, x| acc + 0.0 * x) == 0.0
+    const EXP: u64 = 0x7ff0_0000_0000_0000;
+    v.iter()
+        .fold(0u64, |acc, x| acc | u64::from(x.to_bits() & EXP == EXP))
+        == 0
 }
 
 fn prepare<C: Controller<f64> + ?Sized>(
@@ -777,12 +914,8 @@ fn prepare<C: Controller<f64> + ?Sized>(
             )
         }
     };
-    let mut ab = rm(plant.a());
-    ab.extend(rm(plant.b()));
     Ok(Prepared {
-        ab,
         d: has_d.then(|| rm(plant.d())),
-        c: rm(plant.c()),
         g,
         lw,
         lv,
@@ -810,13 +943,79 @@ pub fn simulate<C: Controller<f64> + ?Sized, S: Sink + ?Sized>(
     sink: &mut S,
 ) -> Result<Outcome, ModelError> {
     let pr = prepare(plant, ctrl, sc)?;
-    let dims = (plant.n(), plant.m(), plant.p());
+    Ok(run_loop(&pr, &mut DynPlant::new(plant), ctrl, sc, sink))
+}
+
+/// [`simulate`] with the plant's sizes fixed at compile time: N states, M inputs, P
+/// outputs. The same loop, with every plant vector an array and the products unrolled;
+/// with a compile-time-sized controller too ([`tiller_core::LqgFixed`],
+/// [`tiller_core::StateFeedback`]) a sample is straight-line code, several times faster
+/// than with run-time sizes. The same order of operations as [`simulate`], so for up to
+/// 16 states (and with [`tiller_core::LqgFixed`] for n_a + m ≤ 16) the numbers are
+/// [`simulate`]'s with [`tiller_core::Lqg`] bit for bit, up to the sign of an exact zero
+/// (equal to rounding above, and with a direct feedthrough, where the two LQG runtimes
+/// announce u(k) by different sums). An error when the plant is not N × M × P.
+///
+/// ```
+/// use tiller::design::dlqr;
+/// use tiller::linalg::diag;
+/// use tiller::lti::{Domain, StateSpace};
+/// use tiller::sim::{simulate_fixed, Feedback, Limits, Profile, Scenario, Trace};
+/// let plant = StateSpace::new(diag(&[1.1]), diag(&[1.0]), diag(&[1.0]), diag(&[0.0]), Domain::Discrete(0.1))?;
+/// let one = diag(&[1.0]);
+/// let mut k = dlqr(plant.a(), plant.b(), one.as_ref(), one.as_ref()).unwrap().runtime::<1, 1>().unwrap();
+/// let sc = Scenario {
+///     feedback: Feedback::State,
+///     x0: vec![1.0],
+///     refs: Profile::none(),
+///     n_steps: 100,
+///     noise: None,
+///     limits: Limits::none(),
+///     disturbances: Profile::none(),
+/// };
+/// let mut tr = Trace::with_capacity((1, 1, 1, 0), 100);
+/// simulate_fixed::<1, 1, 1, _, _>(&plant, &mut k, &sc, &mut tr)?;
+/// assert!(tr.x[99].abs() < 1e-6);
+/// # Ok::<(), tiller::ModelError>(())
+/// ```
+pub fn simulate_fixed<
+    const N: usize,
+    const M: usize,
+    const P: usize,
+    C: Controller<f64> + ?Sized,
+    S: Sink + ?Sized,
+>(
+    plant: &StateSpace,
+    ctrl: &mut C,
+    sc: &Scenario,
+    sink: &mut S,
+) -> Result<Outcome, ModelError> {
+    let mut kern = FixedPlant::<N, M, P>::new(plant).ok_or_else(|| {
+        ModelError::Unsupported(format!(
+            "simulate_fixed::<{N}, {M}, {P}> was given a plant with {} states, {} inputs and {} outputs",
+            plant.n(),
+            plant.m(),
+            plant.p()
+        ))
+    })?;
+    let pr = prepare(plant, ctrl, sc)?;
+    Ok(run_loop(&pr, &mut kern, ctrl, sc, sink))
+}
+
+/// The sample loop, in its AVX2 build when the CPU has AVX2.
+fn run_loop<K: PlantKernel, C: Controller<f64> + ?Sized, S: Sink + ?Sized>(
+    pr: &Prepared,
+    kern: &mut K,
+    ctrl: &mut C,
+    sc: &Scenario,
+    sink: &mut S,
+) -> Outcome {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU has AVX2 (checked just above).
-        return Ok(unsafe { discrete_loop_avx2(&pr, dims, ctrl, sc, sink) });
+        return unsafe { discrete_loop_avx2(pr, kern, ctrl, sc, sink) };
     }
-    Ok(discrete_loop(&pr, dims, ctrl, sc, sink))
+    discrete_loop(pr, kern, ctrl, sc, sink)
 }
 
 /// [`discrete_loop`] compiled for AVX2: the same operations in the same order (no fused
@@ -824,69 +1023,68 @@ pub fn simulate<C: Controller<f64> + ?Sized, S: Sink + ?Sized>(
 /// is bit for bit the same on every x86-64 CPU.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn discrete_loop_avx2<C: Controller<f64> + ?Sized, S: Sink + ?Sized>(
+unsafe fn discrete_loop_avx2<K: PlantKernel, C: Controller<f64> + ?Sized, S: Sink + ?Sized>(
     pr: &Prepared,
-    dims: (usize, usize, usize),
+    kern: &mut K,
     ctrl: &mut C,
     sc: &Scenario,
     sink: &mut S,
 ) -> Outcome {
-    discrete_loop(pr, dims, ctrl, sc, sink)
+    discrete_loop(pr, kern, ctrl, sc, sink)
 }
 
-/// The sample loop of [`simulate`].
+/// The sample loop of [`simulate`] and [`simulate_fixed`].
 #[inline(always)]
-fn discrete_loop<C: Controller<f64> + ?Sized, S: Sink + ?Sized>(
+fn discrete_loop<K: PlantKernel, C: Controller<f64> + ?Sized, S: Sink + ?Sized>(
     pr: &Prepared,
-    (n, m, p): (usize, usize, usize),
+    kern: &mut K,
     ctrl: &mut C,
     sc: &Scenario,
     sink: &mut S,
 ) -> Outcome {
     let nr = ctrl.n_references();
     let mut rng = sc.noise.as_ref().map(|nz| Rng::new(nz.seed));
-    // z = [x(k); u(k) + d(k)], so that x(k+1) = [A | B] z is one product.
-    let mut z = sc.x0.clone();
-    z.resize(n + m, 0.0);
-    let mut xn = vec![0.0; n];
-    let mut y = vec![0.0; p];
-    let mut sg = Signals::new(nr, m);
+    let (mut x, mut input, mut y) = kern.zeros();
+    // The size was checked by prepare().
+    x.as_mut().copy_from_slice(&sc.x0);
+    let mut xn = x.clone();
+    let mut sg = Signals::new(nr, input.clone());
     if sink.wants_estimates() && !ctrl.state_estimate().is_empty() {
-        sg.yhat = vec![0.0; p];
+        sg.yhat = vec![0.0; y.as_ref().len()];
     }
+    let p = y.as_ref().len();
     let (mut e, mut w, mut ev) = (vec![0.0; pr.q], vec![0.0; pr.q], vec![0.0; p]);
     let gemv = tiller_core::gemv_inline::<f64>;
     for k in 0..sc.n_steps {
         let t = k as f64 * pr.ts;
-        let (x, input) = z.split_at_mut(n);
-        gemv(&pr.c, x, &mut y, false);
+        kern.output(&x, &mut y);
         if let Some(rng) = rng.as_mut() {
             ev.iter_mut().for_each(|v| *v = rng.normal());
-            gemv(&pr.lv, &ev, &mut y, true);
+            gemv(&pr.lv, &ev, y.as_mut(), true);
         }
         if !control_sample(
             (t, pr.ts),
             sc,
             ctrl,
-            (x, &mut y, pr.d.as_deref()),
+            (x.as_ref(), y.as_mut(), pr.d.as_deref()),
             &mut sg,
             sink,
-            input,
+            input.as_mut(),
         ) {
             return Outcome {
                 steps: k,
                 diverged_at: Some(k),
             };
         }
-        gemv(&pr.ab, &z, &mut xn, false);
+        kern.advance(&x, &input, &mut xn);
         if let Some(rng) = rng.as_mut() {
             e.iter_mut().for_each(|v| *v = rng.normal());
             gemv(&pr.lw, &e, &mut w, false);
-            gemv(&pr.g, &w, &mut xn, true);
+            gemv(&pr.g, &w, xn.as_mut(), true);
         }
         // A regulated state decays through the subnormal range, which is slow to compute
         // in and meaningless (see tiller_core::Real::flush_subnormal).
-        for (xi, v) in z.iter_mut().zip(&xn) {
+        for (xi, v) in x.as_mut().iter_mut().zip(xn.as_ref()) {
             *xi = tiller_core::Real::flush_subnormal(*v);
         }
     }
@@ -1259,7 +1457,7 @@ pub fn simulate_continuous<S: Sink + ?Sized>(
     let mut w = ode::Workspace::new(n);
     let mut x = sc.x0.clone();
     let mut y = vec![0.0; p];
-    let mut sg = Signals::new(nr, m);
+    let mut sg = Signals::new(nr, vec![0.0; m]);
     if sink.wants_estimates() && !ctrl.state_estimate().is_empty() {
         sg.yhat = vec![0.0; p];
     }
@@ -1335,12 +1533,13 @@ mod tests {
         let run = |avx2: bool| {
             let mut c = d.runtime();
             let pr = prepare(&h.model, &c, &sc).unwrap();
+            let mut kern = DynPlant::new(&h.model);
             let mut tr = Trace::with_capacity((4, 2, 2, 2), sc.n_steps);
             let out = if avx2 {
                 // SAFETY: AVX2 was detected above.
-                unsafe { discrete_loop_avx2(&pr, (4, 2, 2), &mut c, &sc, &mut tr) }
+                unsafe { discrete_loop_avx2(&pr, &mut kern, &mut c, &sc, &mut tr) }
             } else {
-                discrete_loop(&pr, (4, 2, 2), &mut c, &sc, &mut tr)
+                discrete_loop(&pr, &mut kern, &mut c, &sc, &mut tr)
             };
             assert_eq!(out.steps, sc.n_steps);
             tr

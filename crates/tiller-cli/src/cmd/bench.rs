@@ -81,33 +81,35 @@ pub fn run(only: Option<&str>, budget: f64) -> Result<Output, CliError> {
     }
     if only.is_none_or(|o| o == "sim") {
         let rows = [
-            tiller::bench::bench_closed_loop(budget),
+            tiller::bench::bench_closed_loop(budget, true),
+            tiller::bench::bench_closed_loop(budget, false),
             tiller::bench::bench_monte_carlo(budget),
         ];
         let _ = writeln!(
             t,
-            "sim (closed loop, indices on the fly: a random n = 6 plant under LQG, 1e6 samples; the helicopter LQG with noise, 100 Monte-Carlo runs on all cores)"
+            "sim (closed loop, indices on the fly: a random n = 6 plant under LQG, 1e6 samples, sizes fixed at compile time and at run time; the helicopter LQG with noise, 100 Monte-Carlo runs on all cores)"
         );
         let _ = writeln!(
             t,
-            "{:>6} {:>4} {:>4} {:>9} {:>5} {:>14} {:>14} {:>7}",
-            "n", "m", "p", "steps", "runs", "median (ms)", "min (ms)", "reps"
+            "{:>6} {:>4} {:>4} {:>9} {:>5} {:>13} {:>14} {:>14} {:>7}",
+            "n", "m", "p", "steps", "runs", "sizes", "median (ms)", "min (ms)", "reps"
         );
         let mut arr = Vec::new();
         for r in rows {
             let _ = writeln!(
                 t,
-                "{:>6} {:>4} {:>4} {:>9} {:>5} {:>14.3} {:>14.3} {:>7}",
+                "{:>6} {:>4} {:>4} {:>9} {:>5} {:>13} {:>14.3} {:>14.3} {:>7}",
                 r.n,
                 r.m,
                 r.p,
                 r.steps,
                 r.runs,
+                r.sizes,
                 r.timing.median_s * 1e3,
                 r.timing.min_s * 1e3,
                 r.timing.reps
             );
-            arr.push(json!({"n": r.n, "m": r.m, "p": r.p, "steps": r.steps, "runs": r.runs, "median_s": out::num(r.timing.median_s), "min_s": out::num(r.timing.min_s), "reps": r.timing.reps}));
+            arr.push(json!({"n": r.n, "m": r.m, "p": r.p, "steps": r.steps, "runs": r.runs, "sizes": r.sizes, "median_s": out::num(r.timing.median_s), "min_s": out::num(r.timing.min_s), "reps": r.timing.reps}));
         }
         json.insert("sim".into(), Value::Array(arr));
     }

@@ -82,6 +82,8 @@ const OPEN_KEYS: &[&str] = &[
     "initial_state",
     "ts",
     "step_info",
+    "noise",
+    "seed",
 ];
 
 /// A non-negative integer key.
@@ -712,11 +714,18 @@ impl tiller_core::Controller<f64> for PassThrough {
         u.copy_from_slice(r);
     }
     fn reset(&mut self) {}
+    // u(k) does not read y(k): a plant with direct feedthrough has no algebraic loop.
+    fn control_ahead(&self, r: &[f64], u: &mut [f64]) -> bool {
+        u.copy_from_slice(r);
+        true
+    }
 }
 
 /// A file without `[design]`: the model's response to `inputs` (MATLAB's `lsim`). A
 /// continuous model is sampled at `[simulation] ts` by ZOH, exact for inputs held between
 /// samples; a nonlinear plant (`nonlinear = true`) is integrated with the inputs held.
+/// With `noise = true` the model's process and measurement noise are added at the samples,
+/// as in a closed loop (seeded by `seed`).
 fn run_open_loop(
     doc: &Doc,
     csv_path: Option<&Path>,
@@ -774,23 +783,42 @@ fn run_open_loop(
     let inputs = profile(&t, "inputs", "u", m, &format!("the model has {m} inputs"))?;
     let x0 = initial_state(&t, n)?;
     let sopt = step_options(&t)?;
+    let noisy = t.boolean("noise")?.unwrap_or(false);
+    if t.has("seed") && !noisy {
+        return Err(t.err("seed", "has no effect without noise = true"));
+    }
+    let noise = match noisy {
+        true => Some(model_noise(
+            doc,
+            &spec,
+            n,
+            p,
+            count(&t, "seed")?.unwrap_or(1),
+        )?),
+        false => None,
+    };
     let mut tr = Trace::with_capacity((n, m, p, 0), n_steps);
-    let outcome = match &spec.nonlinear {
-        None => tiller::sim::lsim_with(&sys, &inputs, &x0, n_steps, &mut tr),
-        Some(plant) => {
+    let outcome = match (&spec.nonlinear, noise) {
+        (None, None) => tiller::sim::lsim_with(&sys, &inputs, &x0, n_steps, &mut tr),
+        (nonlinear, noise) => {
             let sc = Scenario {
                 feedback: tiller::sim::Feedback::Output,
                 x0,
                 refs: inputs.clone(),
                 n_steps,
-                noise: None,
+                noise,
                 limits: Limits::none(),
                 disturbances: Profile::none(),
             };
             tr.dims.3 = m;
             let mut pass = PassThrough { p, m };
-            let how = tiller::sim::ode::Integrator::Rk4 { substeps: 10 };
-            let r = tiller::sim::simulate_continuous(plant, &mut pass, &sc, ts, how, &mut tr);
+            let r = match nonlinear {
+                None => tiller::sim::simulate(&sys, &mut pass, &sc, &mut tr),
+                Some(plant) => {
+                    let how = tiller::sim::ode::Integrator::Rk4 { substeps: 10 };
+                    tiller::sim::simulate_continuous(plant, &mut pass, &sc, ts, how, &mut tr)
+                }
+            };
             // The "references" were the inputs, which the trace also holds as u.
             tr.r.clear();
             tr.dims.3 = 0;
@@ -823,13 +851,14 @@ fn run_open_loop(
     }
     let y_final: Vec<f64> = (0..p).map(|i| tr.y[(n_steps - 1) * p + i]).collect();
     let mut text = format!(
-        "{}: open loop, {n_steps} samples of Ts = {ts} s (t = k Ts), n = {n}, m = {m}, p = {p}{}\n",
+        "{}: open loop, {n_steps} samples of Ts = {ts} s (t = k Ts), n = {n}, m = {m}, p = {p}{}{}\n",
         doc.file,
         if spec.nonlinear.is_some() {
             ", nonlinear plant (RK4, 10 steps per sample)"
         } else {
             ""
-        }
+        },
+        if noisy { ", with noise" } else { "" }
     );
     let _ = writeln!(
         text,
@@ -845,6 +874,7 @@ fn run_open_loop(
         "ts": ts,
         "open_loop": true,
         "nonlinear": spec.nonlinear.is_some(),
+        "noise": noisy,
         "y_final": out::vec(&y_final),
         "step_info": Value::Null,
     });

@@ -125,17 +125,51 @@ impl LqgDesign {
         let len = tiller_core::Lqg::<f64, Vec<f64>>::storage_len(na, m, p);
         let mut rt =
             tiller_core::Lqg::new(na, m, p, vec![0.0; len]).expect("buffer sized by storage_len");
-        let rm = |x: &Mat<f64>| row_major(x.as_ref());
-        rt.load(
-            &rm(&self.k),
-            &rm(&self.ky),
-            &rm(&self.pc),
-            &rm(&self.aa),
-            &rm(&self.ba),
-            &rm(&self.ca),
-            &rm(&self.kalman.l),
-        )
-        .expect("blocks sized by the design");
+        let [k, ky, pc, aa, ba, ca, l] = self.blocks();
+        rt.load(&k, &ky, &pc, &aa, &ba, &ca, &l)
+            .expect("blocks sized by the design");
         rt
+    }
+
+    /// The design as the compile-time-sized runtime [`tiller_core::LqgFixed`] (the form
+    /// of firmware with fixed sizes, and of [`crate::sim::simulate_fixed`]), in `R` (f64
+    /// or f32); `None` unless the design has NA = p + n augmented states, M inputs and P
+    /// outputs.
+    ///
+    /// ```
+    /// use tiller::design::lqg_velocity;
+    /// use tiller::linalg::diag;
+    /// use tiller::lti::{Domain, StateSpace};
+    /// let plant = StateSpace::new(diag(&[0.9]), diag(&[0.1]), diag(&[1.0]), diag(&[0.0]), Domain::Discrete(0.1))?;
+    /// let one = diag(&[1.0]);
+    /// let d = lqg_velocity(&plant, diag(&[1.0, 1.0]).as_ref(), one.as_ref(), None, one.as_ref())?;
+    /// assert!(d.runtime_fixed::<f32, 2, 1, 1>().is_some());
+    /// assert!(d.runtime_fixed::<f64, 3, 1, 1>().is_none());
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    pub fn runtime_fixed<R: tiller_core::Real, const NA: usize, const M: usize, const P: usize>(
+        &self,
+    ) -> Option<tiller_core::LqgFixed<R, NA, M, P>> {
+        if (self.aa.nrows(), self.ba.ncols(), self.ca.nrows()) != (NA, M, P) {
+            return None;
+        }
+        let mut rt = tiller_core::LqgFixed::new();
+        let [k, ky, pc, aa, ba, ca, l] = self.blocks();
+        rt.load(&k, &ky, &pc, &aa, &ba, &ca, &l).ok()?;
+        Some(rt)
+    }
+
+    /// K, K_y, P_c, A_a, B_a, C_a, L row-major, as the runtimes load them.
+    fn blocks(&self) -> [Vec<f64>; 7] {
+        [
+            &self.k,
+            &self.ky,
+            &self.pc,
+            &self.aa,
+            &self.ba,
+            &self.ca,
+            &self.kalman.l,
+        ]
+        .map(|x| row_major(x.as_ref()))
     }
 }
