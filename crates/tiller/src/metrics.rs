@@ -373,10 +373,6 @@ impl Indices {
 /// Samples a [`RunningIndices`] holds before folding them into its sums.
 const BLOCK: usize = 128;
 
-/// A block's sums for one channel: Σ(v − K), Σ(v − K)², Σv², and for an error channel
-/// the weighted integrand sums Σ W|e|, Σ W e², Σ W t|e| (see [`RunningIndices::fold`]).
-/// Four lanes (samples k mod 4) so that consecutive additions do not wait for each other
-/// and the loop vectorises.
 /// [`block_sums`] in its AVX2 build when the CPU has AVX2: the same operations in the
 /// same order on wider lanes (no fused multiply-adds), so the same numbers bit for bit.
 fn block_sums_best(v: &[f64], w: &[f64], t: &[f64], shift: f64, error: bool) -> [f64; 6] {
@@ -392,6 +388,10 @@ fn block_sums_best(v: &[f64], w: &[f64], t: &[f64], shift: f64, error: bool) -> 
     block_sums(v, w, t, shift, error)
 }
 
+/// A block's sums for one channel: Σ(v − K), Σ(v − K)², Σv², and for an error channel
+/// the weighted integrand sums Σ W|e|, Σ W e², Σ W t|e| (see [`RunningIndices::fold`]).
+/// Four lanes (samples k mod 4) so that consecutive additions do not wait for each other
+/// and the loop vectorises.
 #[inline(always)]
 fn block_sums(v: &[f64], w: &[f64], t: &[f64], shift: f64, error: bool) -> [f64; 6] {
     let mut s = [[0.0f64; 4]; 6];
@@ -620,6 +620,24 @@ mod tests {
             assert!((got.var_e[0] / 5e-7 - 1.0).abs() < 0.01, "{}", got.var_e[0]);
         }
         assert!(RunningIndices::new(1, 1, true).finish().ise[0].is_nan());
+    }
+
+    /// The AVX2 build of the block sums gives the baseline's numbers exactly.
+    #[test]
+    fn block_sums_best_is_block_sums_bit_for_bit() {
+        let mut r = crate::rng::Rng::new(4);
+        for len in [1, 3, 4, 37, BLOCK] {
+            let v: Vec<f64> = (0..len).map(|_| 1e3 + r.normal()).collect();
+            let w: Vec<f64> = (0..len).map(|_| 0.01 * r.normal().abs()).collect();
+            let t: Vec<f64> = (0..len).map(|k| 0.01 * k as f64).collect();
+            for error in [false, true] {
+                assert_eq!(
+                    block_sums_best(&v, &w, &t, v[0], error),
+                    block_sums(&v, &w, &t, v[0], error),
+                    "len {len}, error {error}"
+                );
+            }
+        }
     }
 
     #[test]

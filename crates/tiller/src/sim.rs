@@ -744,9 +744,7 @@ impl<const N: usize, const M: usize, const P: usize> FixedPlant<N, M, P> {
             c: cols(plant.c()),
         })
     }
-}
 
-impl<const N: usize, const M: usize, const P: usize> FixedPlant<N, M, P> {
     /// A x + B v with G accumulator sets.
     #[inline(always)]
     fn sum<const G: usize>(&self, x: &[f64; N], v: &[f64; M]) -> [f64; N] {
