@@ -477,7 +477,14 @@ const TF_KEYS: &[&str] = &[
     "output_names",
     "discretize",
 ];
-const PLANT_KEYS: &[&str] = &["plant", "params", "discretize", "noise", "nonlinear"];
+const PLANT_KEYS: &[&str] = &[
+    "plant",
+    "params",
+    "discretize",
+    "noise",
+    "nonlinear",
+    "kinematics",
+];
 /// Physical plants `plant = ...` accepts.
 pub const PLANTS: &[&str] = &["fossen3dof", "fopdt"];
 
@@ -824,6 +831,13 @@ fn parse_plant(
 ) -> Result<(StateSpace, Option<tiller::plants::Fossen3DofNonlinear>), CliError> {
     let name = t.string("plant")?.unwrap_or_default();
     let nonlinear = t.boolean("nonlinear")?.unwrap_or(false);
+    let kinematics = t.boolean("kinematics")?.unwrap_or(false);
+    if kinematics && !nonlinear {
+        return Err(t.err(
+            "kinematics",
+            "needs nonlinear = true (the kinematics are integrated with the nonlinear model)",
+        ));
+    }
     match name {
         "fossen3dof" => {
             let p = t
@@ -869,7 +883,7 @@ fn parse_plant(
             }
             let nl = if nonlinear {
                 Some(
-                    f.nonlinear(false)
+                    f.nonlinear(kinematics)
                         .and_then(|n| n.with_quadratic_damping(quad))
                         .map_err(merr)?,
                 )

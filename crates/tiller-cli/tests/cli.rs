@@ -1744,3 +1744,103 @@ fn every_example_simulates() {
     }
     assert!(ran >= 7, "{ran} examples simulated: {names:?}");
 }
+
+#[test]
+fn simulate_with_kinematics() {
+    // The nonlinear CyberShip I regulated from ν(0) = [2, 0.5, 1], with and without the
+    // kinematics η̇ = R(ψ) ν: the controller reads ν either way, so ν, the controls and
+    // every index are the same, and the trace gains x, y, ψ.
+    let usv = std::fs::read_to_string(root().join("examples/usv_xg0_dlqr.toml")).unwrap();
+    let zoh = "discretize = { ts = 0.1, method = \"zoh\" }\n";
+    let nl = usv.replace(zoh, &format!("{zoh}nonlinear = true\n"));
+    let kin = usv.replace(zoh, &format!("{zoh}nonlinear = true\nkinematics = true\n"));
+    assert!(nl != usv && kin != nl);
+    let (fnl, fkin) = (bad("usv_nl.toml", &nl), bad("usv_kin.toml", &kin));
+    let a = json_of(&["simulate", fnl.to_str().unwrap(), "--json"]);
+    let b = json_of(&["simulate", fkin.to_str().unwrap(), "--json"]);
+    assert_eq!(a["indices"], b["indices"]);
+    assert_eq!(a["regulation"], b["regulation"]);
+    assert_eq!(
+        b["regulation"].as_array().unwrap().len(),
+        3,
+        "η is not regulated"
+    );
+    let csv = std::env::temp_dir().join(format!("tiller-kin-{}.csv", std::process::id()));
+    let r = tiller(&[
+        "simulate",
+        fkin.to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let _ = std::fs::remove_file(&csv);
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "t,y_0,y_1,y_2,u_0,u_1,u_2,x_0,x_1,x_2,x_3,x_4,x_5"
+    );
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    // ψ̇ = r: the heading against the trapezoid of the sampled yaw rate. The Coriolis
+    // coupling makes r swing fast (1 to −1 rad/s in 0.3 s, then a decaying oscillation),
+    // so on 0.1 s samples the trapezoid is only good to about 1.5e-2 rad; the kinematics
+    // themselves are checked to 1e-10 in the library's tests (tests/nonlinear.rs).
+    let mut psi = 0.0;
+    for w in rows.windows(2) {
+        psi += 0.5 * (w[0][9] + w[1][9]) * (w[1][0] - w[0][0]);
+        assert!(
+            (w[1][12] - psi).abs() < 3e-2,
+            "t = {}: ψ {} vs {psi}",
+            w[1][0],
+            w[1][12]
+        );
+    }
+    let last = rows.last().unwrap();
+    assert!(last[12] < -1.0, "the vessel turned: ψ = {}", last[12]);
+    // The position moved forward and sideways.
+    assert!(last[10] > 1.0 && last[11].abs() > 0.1, "{last:?}");
+    // Bad input.
+    fails(
+        "kin_lin.toml",
+        &usv.replace(zoh, &format!("{zoh}kinematics = true\n")),
+        &["simulate"],
+        2,
+        "model.kinematics: needs nonlinear = true",
+    );
+    fails(
+        "kin_x0.toml",
+        &kin.replace(
+            "initial_state = [2.0, 0.5, 1.0]",
+            "initial_state = [2.0, 0.5, 1.0, 0.0]",
+        ),
+        &["simulate"],
+        2,
+        "simulation.initial_state: has 4 values, the plant has 3 states and 3 kinematic ones (give 3 or 6)",
+    );
+    // A full initial state [ν; η] is taken as given: the start position shifts the path.
+    let moved = bad(
+        "kin_x6.toml",
+        &kin.replace(
+            "initial_state = [2.0, 0.5, 1.0]",
+            "initial_state = [2.0, 0.5, 1.0, 10.0, -5.0, 0.0]",
+        ),
+    );
+    let c = json_of(&["simulate", moved.to_str().unwrap(), "--json"]);
+    assert_eq!(a["indices"], c["indices"]);
+    // Noise acts on ν (G padded with zero rows for η): the same noisy run either way.
+    let noisy = |text: &str, name: &str| {
+        let t = format!(
+            "{}\n[model.noise]\nw_var = [0.01, 0.01, 0.01]\nv_var = [1e-4, 1e-4, 1e-4]\n",
+            text.replace("t_final = 40.0", "t_final = 40.0\nnoise = true\nseed = 3")
+        );
+        json_of(&["simulate", bad(name, &t).to_str().unwrap(), "--json"])
+    };
+    let (na, nb) = (
+        noisy(&nl, "usv_nl_noise.toml"),
+        noisy(&kin, "usv_kin_noise.toml"),
+    );
+    assert_eq!(na["indices"], nb["indices"]);
+    assert_ne!(na["indices"], a["indices"]);
+}

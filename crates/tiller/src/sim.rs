@@ -20,6 +20,9 @@ pub enum Feedback {
     Output,
     /// The full state x (DLQR, DLQT-I, LQI).
     State,
+    /// The first k states x[..k]: the design model's states, when the simulated plant's
+    /// state extends them (a marine craft's kinematics η after its velocities ν).
+    LeadingStates(usize),
 }
 
 /// A piecewise signal over time, for references and input disturbances: breakpoints
@@ -599,6 +602,12 @@ fn check_sizes<C: Controller<f64> + ?Sized>(
     let want_meas = match sc.feedback {
         Feedback::Output => p,
         Feedback::State => n,
+        Feedback::LeadingStates(k) if k <= n => k,
+        Feedback::LeadingStates(k) => {
+            return Err(ModelError::Unsupported(format!(
+                "the controller is to read the first {k} states, the plant has {n}"
+            )))
+        }
     };
     if ctrl.n_measurements() != want_meas || ctrl.n_controls() != m {
         return Err(ModelError::Unsupported(format!(
@@ -843,6 +852,7 @@ fn control_sample<C: Controller<f64> + ?Sized, S: Sink + ?Sized, U: Buf>(
     let meas: &[f64] = match sc.feedback {
         Feedback::Output => y,
         Feedback::State => x,
+        Feedback::LeadingStates(k) => &x[..k],
     };
     ctrl.step(meas, r, u);
     if !(all_finite(x) & all_finite(y) & all_finite(u)) {
@@ -853,7 +863,7 @@ fn control_sample<C: Controller<f64> + ?Sized, S: Sink + ?Sized, U: Buf>(
         u_prev.copy_from_slice(u);
     }
     plant_input(sc, &mut cursors.1, t, u, d, input);
-    if let (Some(dm), Feedback::State) = (dm, sc.feedback) {
+    if let (Some(dm), Feedback::State | Feedback::LeadingStates(_)) = (dm, sc.feedback) {
         tiller_core::gemv(dm, input, y, true);
         if !all_finite(y) {
             return false;

@@ -129,6 +129,30 @@ fn a_direct_feedthrough_and_state_feedback_run_fixed_too() {
     simulate_fixed::<4, 2, 2, _, _>(m, &mut lq.runtime::<4, 2>().unwrap(), &reg, &mut b).unwrap();
     assert_eq!(a, b);
     assert!(a.x[4 * 499].abs() < 1e-6);
+    // All four states as the leading four: the same run; more states than the plant's is
+    // refused.
+    let lead = Scenario {
+        feedback: Feedback::LeadingStates(4),
+        ..reg.clone()
+    };
+    let mut c = Trace::with_capacity(dims, 500);
+    simulate(m, &mut lq.runtime::<4, 2>().unwrap(), &lead, &mut c).unwrap();
+    assert_eq!(a, c);
+    let err = simulate(
+        m,
+        &mut lq.runtime::<4, 2>().unwrap(),
+        &Scenario {
+            feedback: Feedback::LeadingStates(5),
+            ..reg
+        },
+        &mut c,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        err.contains("the controller is to read the first 5 states, the plant has 4"),
+        "{err}"
+    );
 }
 
 #[test]

@@ -95,7 +95,15 @@ fn count(t: &Table, k: &str) -> Result<Option<u64>, CliError> {
     }
 }
 
-/// The noise of `[model]` (`g`, `[model.noise]`) when `noise = true`.
+/// The states the simulation integrates: the model's, or with `kinematics = true` the
+/// nonlinear plant's [ν; η] (the model's states ν first).
+fn plant_states(spec: &crate::file::ModelSpec, n: usize) -> usize {
+    use tiller::sim::ode::Plant;
+    spec.nonlinear.as_ref().map_or(n, |pl| pl.n())
+}
+
+/// The noise of `[model]` (`g`, `[model.noise]`) when `noise = true`. With kinematics,
+/// G acts on the model's states ν only (zero rows for η: the noise is in the forces).
 fn model_noise(
     doc: &Doc,
     spec: &crate::file::ModelSpec,
@@ -145,6 +153,8 @@ fn model_noise(
             format!("is {}x{}, the model has {p} outputs", v.nrows(), v.ncols()),
         ));
     }
+    let np = plant_states(spec, n);
+    let g = faer::Mat::from_fn(np, g.ncols(), |i, j| if i < n { g[(i, j)] } else { 0.0 });
     Noise::new(g, w, v, seed).map_err(|e| CliError::model(&doc.file, "model.noise", e))
 }
 
@@ -254,10 +264,24 @@ fn sample_count(t: &Table, ts: f64) -> Result<usize, CliError> {
 }
 
 /// `initial_state` (zeros by default) for n states.
-fn initial_state(t: &Table, n: usize) -> Result<Vec<f64>, CliError> {
+/// x(0) of the model's n states; with kinematics (the plant has `np` > n states) either n
+/// values (η(0) = 0) or all np.
+fn initial_state(t: &Table, n: usize, np: usize) -> Result<Vec<f64>, CliError> {
     match t.vector("initial_state")? {
-        None => Ok(vec![0.0; n]),
-        Some(v) if v.len() == n => Ok(v),
+        None => Ok(vec![0.0; np]),
+        Some(v) if v.len() == np => Ok(v),
+        Some(mut v) if v.len() == n => {
+            v.resize(np, 0.0);
+            Ok(v)
+        }
+        Some(v) if np > n => Err(t.err(
+            "initial_state",
+            format!(
+                "has {} values, the plant has {n} states and {} kinematic ones (give {n} or {np})",
+                v.len(),
+                np - n
+            ),
+        )),
         Some(v) => Err(t.err(
             "initial_state",
             format!("has {} values, the model has {n} states", v.len()),
@@ -446,7 +470,16 @@ pub fn run_designed(
         nr,
         &format!("the controller takes {nr} references"),
     )?;
-    let x0 = initial_state(&t, sys.n())?;
+    let np = plant_states(&designed.spec, sys.n());
+    let x0 = initial_state(&t, sys.n(), np)?;
+    // With kinematics a state-feedback controller reads the design model's states ν, the
+    // first of the plant's [ν; η]; the kinematic states η are simulated, not fed back.
+    let feedback = match feedback {
+        tiller::sim::Feedback::State if np > sys.n() => {
+            tiller::sim::Feedback::LeadingStates(sys.n())
+        }
+        f => f,
+    };
     let band = t.number("regulation_band")?.unwrap_or(0.02);
     let sopt = step_options(&t)?;
     let noise = if noisy {
@@ -469,7 +502,7 @@ pub fn run_designed(
             &format!("the plant has {} inputs", sys.m()),
         )?,
     };
-    let mut tr = Trace::with_capacity((sys.n(), sys.m(), sys.p(), nr), n_steps);
+    let mut tr = Trace::with_capacity((np, sys.m(), sys.p(), nr), n_steps);
     let bar = (progress && n_steps >= LONG_RUN).then(|| progress_bar(n_steps as u64, "samples"));
     let mut sink = Ticking {
         inner: &mut tr,
@@ -640,7 +673,8 @@ pub fn run_designed(
         json["step_info"] = Value::Array(arr);
     }
     if n_refs == 0 {
-        let set: Vec<Value> = (0..n)
+        // The regulated states: the model's (η, with kinematics, is not regulated to 0).
+        let set: Vec<Value> = (0..sys.n())
             .map(|i| opt(regulation_settling(&tr.t, &tr.x_of(i), band)))
             .collect();
         let _ = writeln!(
@@ -781,7 +815,8 @@ fn run_open_loop(
     let (n, m, p) = (sys.n(), sys.m(), sys.p());
     let n_steps = sample_count(&t, ts)?;
     let inputs = profile(&t, "inputs", "u", m, &format!("the model has {m} inputs"))?;
-    let x0 = initial_state(&t, n)?;
+    let np = plant_states(&spec, n);
+    let x0 = initial_state(&t, n, np)?;
     let sopt = step_options(&t)?;
     let noisy = t.boolean("noise")?.unwrap_or(false);
     if t.has("seed") && !noisy {
@@ -797,7 +832,7 @@ fn run_open_loop(
         )?),
         false => None,
     };
-    let mut tr = Trace::with_capacity((n, m, p, 0), n_steps);
+    let mut tr = Trace::with_capacity((np, m, p, 0), n_steps);
     let outcome = match (&spec.nonlinear, noise) {
         (None, None) => tiller::sim::lsim_with(&sys, &inputs, &x0, n_steps, &mut tr),
         (nonlinear, noise) => {
