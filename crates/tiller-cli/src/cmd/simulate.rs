@@ -263,9 +263,8 @@ fn sample_count(t: &Table, ts: f64) -> Result<usize, CliError> {
     Ok(n as usize)
 }
 
-/// `initial_state` (zeros by default) for n states.
-/// x(0) of the model's n states; with kinematics (the plant has `np` > n states) either n
-/// values (η(0) = 0) or all np.
+/// `initial_state` (zeros by default): x(0) of the model's n states, or with kinematics
+/// (the plant has `np` > n states) either n values (η(0) = 0) or all np.
 fn initial_state(t: &Table, n: usize, np: usize) -> Result<Vec<f64>, CliError> {
     match t.vector("initial_state")? {
         None => Ok(vec![0.0; np]),
