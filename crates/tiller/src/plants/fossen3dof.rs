@@ -209,6 +209,7 @@ impl Fossen3DofNonlinear {
     }
 
     /// C(ν)ν + D ν + D_n(ν)ν: everything but M ν̇ and τ.
+    #[inline(always)]
     fn forces(&self, nu: [f64; 3]) -> [f64; 3] {
         let p = &self.p;
         let [u, v, r] = nu;
@@ -245,7 +246,9 @@ impl crate::sim::ode::Plant for Fossen3DofNonlinear {
     fn p(&self) -> usize {
         3
     }
-    #[inline]
+    // Always inlined: a few dozen flops, which a generic integrator (rk4_step::<Self>)
+    // should see in its stages rather than call four times.
+    #[inline(always)]
     fn deriv(&self, x: &[f64], tau: &[f64], dx: &mut [f64]) {
         let nu = [x[0], x[1], x[2]];
         let f = self.forces(nu);

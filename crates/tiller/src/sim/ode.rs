@@ -67,12 +67,49 @@ impl Workspace {
 }
 
 /// One RK4 step of size h from x (in place). Generic so that a known plant type is
-/// inlined into the stages (a `&dyn Plant` works too).
+/// inlined into the stages (a `&dyn Plant` works too). The small state sizes of the
+/// built-in plants (3 and 6) run on stack arrays whose length the compiler knows, so the
+/// stage updates unroll; the numbers are the same either way.
 pub fn rk4_step<P: Plant + ?Sized>(plant: &P, x: &mut [f64], u: &[f64], h: f64, w: &mut Workspace) {
+    fn on_stack<P: Plant + ?Sized, const N: usize>(plant: &P, x: &mut [f64], u: &[f64], h: f64) {
+        let mut k = [[0.0; N]; 5];
+        let [k1, k2, k3, k4, tmp] = &mut k;
+        rk4_stages(plant, x, u, h, [k1, k2, k3, k4, tmp]);
+    }
+    match x.len() {
+        3 => on_stack::<P, 3>(plant, x, u, h),
+        6 => on_stack::<P, 6>(plant, x, u, h),
+        n => {
+            let [k1, k2, k3, k4, ..] = &mut w.k;
+            let tmp = &mut w.tmp[..n];
+            rk4_stages(
+                plant,
+                x,
+                u,
+                h,
+                [&mut k1[..n], &mut k2[..n], &mut k3[..n], &mut k4[..n], tmp],
+            );
+        }
+    }
+}
+
+/// The four stages and the update of [`rk4_step`], on scratch slices of x's length.
+#[inline(always)]
+fn rk4_stages<P: Plant + ?Sized>(
+    plant: &P,
+    x: &mut [f64],
+    u: &[f64],
+    h: f64,
+    [k1, k2, k3, k4, tmp]: [&mut [f64]; 5],
+) {
     let n = x.len();
-    let [k1, k2, k3, k4, ..] = &mut w.k;
-    let (k1, k2, k3, k4) = (&mut k1[..n], &mut k2[..n], &mut k3[..n], &mut k4[..n]);
-    let tmp = &mut w.tmp[..n];
+    let (k1, k2, k3, k4, tmp) = (
+        &mut k1[..n],
+        &mut k2[..n],
+        &mut k3[..n],
+        &mut k4[..n],
+        &mut tmp[..n],
+    );
     plant.deriv(x, u, k1);
     for ((t, xi), k) in tmp.iter_mut().zip(x.iter()).zip(k1.iter()) {
         *t = xi + 0.5 * h * k;
@@ -229,5 +266,32 @@ pub fn advance(
             Ok(())
         }
         Integrator::DormandPrince { rtol, atol } => dopri_advance(plant, x, u, ts, rtol, atol, w),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The stack-array stages (n = 3 and 6) give the workspace stages' numbers bit for bit.
+    #[test]
+    fn rk4_on_the_stack_is_rk4_on_the_workspace() {
+        for kinematics in [false, true] {
+            let ship = crate::plants::Fossen3Dof::cybership1(0.04)
+                .nonlinear(kinematics)
+                .unwrap()
+                .with_quadratic_damping([-1.0, -2.0, -0.5])
+                .unwrap();
+            let n = ship.n();
+            let mut w = Workspace::new(n);
+            let (mut a, mut b) = (vec![0.3; n], vec![0.3; n]);
+            for k in 0..2000 {
+                let tau = [(k as f64 * 0.01).sin(), 0.5, -0.2];
+                rk4_step(&ship, &mut a, &tau, 0.01, &mut w);
+                let [k1, k2, k3, k4, ..] = &mut w.k;
+                rk4_stages(&ship, &mut b, &tau, 0.01, [k1, k2, k3, k4, &mut w.tmp]);
+                assert_eq!(a, b, "step {k}, n = {n}");
+            }
+        }
     }
 }
