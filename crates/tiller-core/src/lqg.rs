@@ -176,7 +176,9 @@ impl<R: Real, S: AsRef<[R]> + AsMut<[R]>> Controller<R> for Lqg<R, S> {
         self.m
     }
 
-    #[inline]
+    // Always inlined: a caller that knows the controller's type (the simulator's AVX2
+    // loop) gets the product in its own registers and instruction set.
+    #[inline(always)]
     fn step(&mut self, y: &[R], r: &[R], u: &mut [R]) {
         let (na, m, p) = (self.na, self.m, self.p);
         debug_assert!(y.len() == p && r.len() == p && u.len() == m);
