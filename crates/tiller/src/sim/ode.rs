@@ -79,16 +79,9 @@ pub fn rk4_step<P: Plant + ?Sized>(plant: &P, x: &mut [f64], u: &[f64], h: f64, 
     match x.len() {
         3 => on_stack::<P, 3>(plant, x, u, h),
         6 => on_stack::<P, 6>(plant, x, u, h),
-        n => {
+        _ => {
             let [k1, k2, k3, k4, ..] = &mut w.k;
-            let tmp = &mut w.tmp[..n];
-            rk4_stages(
-                plant,
-                x,
-                u,
-                h,
-                [&mut k1[..n], &mut k2[..n], &mut k3[..n], &mut k4[..n], tmp],
-            );
+            rk4_stages(plant, x, u, h, [k1, k2, k3, k4, &mut w.tmp]);
         }
     }
 }
@@ -291,6 +284,41 @@ mod tests {
                 let [k1, k2, k3, k4, ..] = &mut w.k;
                 rk4_stages(&ship, &mut b, &tau, 0.01, [k1, k2, k3, k4, &mut w.tmp]);
                 assert_eq!(a, b, "step {k}, n = {n}");
+            }
+        }
+    }
+
+    /// ẋ_i = −λ_i x_i, one step of every size (stack and workspace paths): RK4's update is
+    /// the degree-4 Taylor polynomial of e^{−λh}.
+    #[test]
+    fn rk4_step_is_the_taylor_polynomial_on_a_linear_decay() {
+        struct Decay(Vec<f64>);
+        impl Plant for Decay {
+            fn n(&self) -> usize {
+                self.0.len()
+            }
+            fn m(&self) -> usize {
+                0
+            }
+            fn p(&self) -> usize {
+                0
+            }
+            fn deriv(&self, x: &[f64], _u: &[f64], dx: &mut [f64]) {
+                for ((d, xi), l) in dx.iter_mut().zip(x).zip(&self.0) {
+                    *d = -l * xi;
+                }
+            }
+            fn output(&self, _x: &[f64], _y: &mut [f64]) {}
+        }
+        let h = 0.1;
+        for n in [1, 2, 3, 4, 6, 9] {
+            let plant = Decay((0..n).map(|i| 1.0 + i as f64).collect());
+            let mut x = vec![1.0; n];
+            rk4_step(&plant, &mut x, &[], h, &mut Workspace::new(n));
+            for (xi, l) in x.iter().zip(&plant.0) {
+                let z = l * h;
+                let want = 1.0 - z + z * z / 2.0 - z * z * z / 6.0 + z * z * z * z / 24.0;
+                assert!((xi - want).abs() < 1e-15, "n = {n}: {xi} vs {want}");
             }
         }
     }
