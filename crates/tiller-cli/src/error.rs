@@ -1,7 +1,7 @@
 //! The CLI's error: a one-line message and the exit status it maps to.
 
 use std::fmt;
-use tiller::{ModelError, RiccatiError};
+use tiller::{ModelError, RiccatiError, SimError};
 
 /// Exit status classes: 2 for bad input (files, keys, options), 1 for numerical failure.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -51,26 +51,17 @@ impl CliError {
         }
     }
 
-    /// A library error in the context of `file` and `key`; its class decides the exit status.
-    pub fn model(file: &str, key: &str, e: ModelError) -> Self {
-        let kind = match e {
-            ModelError::Singular(_) | ModelError::Numerical(_) => Kind::Numerical,
-            _ => Kind::Input,
-        };
-        let mut out = CliError::input(file, key, e);
-        out.kind = kind;
-        out
-    }
-
-    /// A Riccati/design error: malformed weights and unsupported requests are bad input
-    /// (exit 2); a problem without a stabilising solution is a numerical failure (exit 1).
-    pub fn riccati(file: &str, key: &str, e: RiccatiError) -> Self {
+    /// A library error in the context of `file` and `key`. Its class decides the exit
+    /// status: bad input (a malformed or inconsistent request) exits 2, a numerical
+    /// failure on valid input (no stabilising solution, a diverging run) exits 1. This
+    /// is the one place library errors become exit statuses.
+    pub fn at(file: &str, key: &str, e: impl LibraryError) -> Self {
         let kind = if e.is_input_error() {
             Kind::Input
         } else {
             Kind::Numerical
         };
-        let mut out = CliError::input(file, key, e);
+        let mut out = CliError::input(file, key, &e);
         out.kind = kind;
         out
     }
@@ -91,3 +82,27 @@ impl fmt::Display for CliError {
 }
 
 impl std::error::Error for CliError {}
+
+/// A library error and its class (see [`CliError::at`]).
+pub trait LibraryError: fmt::Display {
+    /// Bad input rather than a numerical failure.
+    fn is_input_error(&self) -> bool;
+}
+
+impl LibraryError for ModelError {
+    fn is_input_error(&self) -> bool {
+        ModelError::is_input_error(self)
+    }
+}
+
+impl LibraryError for RiccatiError {
+    fn is_input_error(&self) -> bool {
+        RiccatiError::is_input_error(self)
+    }
+}
+
+impl LibraryError for SimError {
+    fn is_input_error(&self) -> bool {
+        SimError::is_input_error(self)
+    }
+}

@@ -7,10 +7,10 @@
 use crate::error::CliError;
 use std::collections::BTreeMap;
 use std::path::Path;
-use tiller::discretize::{c2d, Method, METHOD_NAMES};
-use tiller::lti::{tfm2ss, Domain, StateSpace, Tf, TfMatrix};
-use tiller::plants::Fossen3Dof;
 use tiller::Mat;
+use tiller::discretize::{METHOD_NAMES, Method, c2d};
+use tiller::lti::{Domain, StateSpace, Tf, TfMatrix, tfm2ss};
+use tiller::plants::Fossen3Dof;
 
 /// A parsed value of either syntax. TOML integers become numbers; `nan`/`inf` survive so
 /// that they can be reported.
@@ -374,17 +374,17 @@ fn matrix(n: &Node, key: &str) -> Result<Mat<f64>, KeyedErr> {
                     }
                     other => return Err((rk, format!("must be a row (an array of numbers), not {}", other.type_name()))),
                 };
-                if let Some(first) = out.first() {
-                    if row.len() != first.len() {
-                        return Err((
-                            rk,
-                            format!(
-                                "ragged rows: this row has {} entries, row 0 has {}",
-                                row.len(),
-                                first.len()
-                            ),
-                        ));
-                    }
+                if let Some(first) = out.first()
+                    && row.len() != first.len()
+                {
+                    return Err((
+                        rk,
+                        format!(
+                            "ragged rows: this row has {} entries, row 0 has {}",
+                            row.len(),
+                            first.len()
+                        ),
+                    ));
                 }
                 out.push(row);
             }
@@ -531,14 +531,13 @@ pub fn parse_model(doc: &Doc) -> Result<ModelSpec, CliError> {
             let method =
                 with_prewarp(method, dt.number("prewarp")?).map_err(|m| dt.err("prewarp", m))?;
             let sd = match &model {
-                Model::Ss(s) => {
-                    Model::Ss(Box::new(c2d(s, ts, method).map_err(|e| {
-                        CliError::model(&doc.file, &t.key("discretize"), e)
-                    })?))
-                }
+                Model::Ss(s) => Model::Ss(Box::new(
+                    c2d(s, ts, method)
+                        .map_err(|e| CliError::at(&doc.file, &t.key("discretize"), e))?,
+                )),
                 Model::Tf(g) => Model::Tf(
-                    discretize_tfm(g, ts, method)
-                        .map_err(|e| CliError::model(&doc.file, &t.key("discretize"), e))?,
+                    tiller::discretize::c2d_tfm(g, ts, method)
+                        .map_err(|e| CliError::at(&doc.file, &t.key("discretize"), e))?,
                 ),
             };
             (sd, Some(model))
@@ -551,20 +550,6 @@ pub fn parse_model(doc: &Doc) -> Result<ModelSpec, CliError> {
         noise,
         nonlinear,
     })
-}
-
-/// c2d of every entry of a transfer matrix.
-pub fn discretize_tfm(g: &TfMatrix, ts: f64, method: Method) -> tiller::error::Result<TfMatrix> {
-    let rows = g
-        .entries()
-        .iter()
-        .map(|r| {
-            r.iter()
-                .map(|e| tiller::discretize::c2d_tf(e, ts, method))
-                .collect::<Result<Vec<_>, _>>()
-        })
-        .collect::<Result<Vec<_>, _>>()?;
-    TfMatrix::new(rows)
 }
 
 /// A method name as accepted by `discretize.method` and `--method`.
@@ -670,16 +655,16 @@ fn parse_ss(t: &Table) -> Result<(Model, Option<Mat<f64>>), CliError> {
     let d = t.matrix("d")?.unwrap_or_else(|| Mat::zeros(p, m));
     shape_err(t, "d", &d, p, m, "outputs x inputs, from c and b")?;
     let g = t.matrix("g")?;
-    if let Some(g) = &g {
-        if g.nrows() != n {
-            return Err(t.err(
-                "g",
-                format!("has {} rows, must have n = {n} (the size of a)", g.nrows()),
-            ));
-        }
+    if let Some(g) = &g
+        && g.nrows() != n
+    {
+        return Err(t.err(
+            "g",
+            format!("has {} rows, must have n = {n} (the size of a)", g.nrows()),
+        ));
     }
-    let sys = StateSpace::new(a, b, c, d, domain)
-        .map_err(|e| CliError::model(&t.doc.file, &t.prefix, e))?;
+    let sys =
+        StateSpace::new(a, b, c, d, domain).map_err(|e| CliError::at(&t.doc.file, &t.prefix, e))?;
     let sys = names(t, sys)?;
     Ok((Model::Ss(Box::new(sys)), g))
 }
@@ -694,14 +679,14 @@ fn names(t: &Table, sys: StateSpace) -> Result<StateSpace, CliError> {
         ("input_names", &i, m),
         ("output_names", &o, p),
     ] {
-        if let Some(v) = v {
-            if v.len() != want {
-                return Err(t.err(k, format!("has {} names, the model has {want}", v.len())));
-            }
+        if let Some(v) = v
+            && v.len() != want
+        {
+            return Err(t.err(k, format!("has {} names, the model has {want}", v.len())));
         }
     }
     sys.with_names(s, i, o)
-        .map_err(|e| CliError::model(&t.doc.file, &t.prefix, e))
+        .map_err(|e| CliError::at(&t.doc.file, &t.prefix, e))
 }
 
 /// `num`/`den`: flat arrays (SISO), or outputs × inputs × coefficients (MIMO).
@@ -726,7 +711,7 @@ fn parse_tf(t: &Table) -> Result<TfMatrix, CliError> {
         if dv.iter().all(|&x| x == 0.0) {
             return Err(t.doc.err(dk, "the denominator is zero"));
         }
-        Tf::new(&nv, &dv, domain).map_err(|e| CliError::model(&t.doc.file, dk, e))
+        Tf::new(&nv, &dv, domain).map_err(|e| CliError::at(&t.doc.file, dk, e))
     };
     let tfm = if !nested(num) && !nested(den) {
         let (nk, dk) = (t.key("num"), t.key("den"));
@@ -744,7 +729,7 @@ fn parse_tf(t: &Table) -> Result<TfMatrix, CliError> {
                             "must be outputs x inputs x coefficients, not {}",
                             other.type_name()
                         ),
-                    ))
+                    ));
                 }
             };
             rows.iter()
@@ -813,13 +798,13 @@ fn parse_tf(t: &Table) -> Result<TfMatrix, CliError> {
             }
             rows.push(row);
         }
-        TfMatrix::new(rows).map_err(|e| CliError::model(&t.doc.file, &t.prefix, e))?
+        TfMatrix::new(rows).map_err(|e| CliError::at(&t.doc.file, &t.prefix, e))?
     };
     for (k, want) in [("input_names", tfm.m()), ("output_names", tfm.p())] {
-        if let Some(v) = t.strings(k)? {
-            if v.len() != want {
-                return Err(t.err(k, format!("has {} names, the model has {want}", v.len())));
-            }
+        if let Some(v) = t.strings(k)?
+            && v.len() != want
+        {
+            return Err(t.err(k, format!("has {} names, the model has {want}", v.len())));
         }
     }
     Ok(tfm)
@@ -874,12 +859,10 @@ fn parse_plant(
                     format!("the moment of inertia must be positive, got {}", f.iz),
                 ));
             }
-            let merr = |e| CliError::model(&t.doc.file, &p.prefix, e);
+            let merr = |e| CliError::at(&t.doc.file, &p.prefix, e);
             let quad = [opt("x_uu")?, opt("y_vv")?, opt("n_rr")?];
-            if !nonlinear {
-                if let Some(k) = ["x_uu", "y_vv", "n_rr"].into_iter().find(|k| p.has(k)) {
-                    return Err(p.err(k, "quadratic damping needs nonlinear = true in [model] (the linear model has none)"));
-                }
+            if !nonlinear && let Some(k) = ["x_uu", "y_vv", "n_rr"].into_iter().find(|k| p.has(k)) {
+                return Err(p.err(k, "quadratic damping needs nonlinear = true in [model] (the linear model has none)"));
             }
             let nl = if nonlinear {
                 Some(
@@ -902,8 +885,8 @@ fn parse_plant(
             p.only(&["k", "tau", "l", "delay", "pade_order"])?;
             let req = |k: &str| p.number(k)?.ok_or_else(|| p.err(k, "missing"));
             let f = tiller::plants::Fopdt::new(req("k")?, req("tau")?, req("l")?)
-                .map_err(|e| CliError::model(&t.doc.file, &p.prefix, e))?;
-            let merr = |e| CliError::model(&t.doc.file, &p.prefix, e);
+                .map_err(|e| CliError::at(&t.doc.file, &p.prefix, e))?;
+            let merr = |e| CliError::at(&t.doc.file, &p.prefix, e);
             match p.string("delay")?.unwrap_or("pade") {
                 "pade" => {
                     let order = p.number("pade_order")?.unwrap_or(1.0);
@@ -924,13 +907,13 @@ fn parse_plant(
                         p.err("delay", "\"exact\" samples the delay: give [model] discretize = { ts = .., method = \"zoh\" }")
                     })?;
                     let ts = dt.number("ts")?.ok_or_else(|| dt.err("ts", "missing"))?;
-                    if let Some(m) = dt.string("method")? {
-                        if m != "zoh" {
-                            return Err(dt.err(
-                                "method",
-                                format!("an exact sampled delay is ZOH, got \"{m}\""),
-                            ));
-                        }
+                    if let Some(m) = dt.string("method")?
+                        && m != "zoh"
+                    {
+                        return Err(dt.err(
+                            "method",
+                            format!("an exact sampled delay is ZOH, got \"{m}\""),
+                        ));
                     }
                     Ok((f.sampled(ts).map_err(merr)?, None))
                 }
@@ -986,7 +969,7 @@ fn parse_noise(t: &Table, model: &Model, g: Option<&Mat<f64>>) -> Result<Option<
             if let Some(m) = &m {
                 // The same test the simulator applies: symmetric positive semidefinite.
                 tiller::sim::check_covariance("the covariance", m).map_err(|e| {
-                    CliError::model(
+                    CliError::at(
                         &t.doc.file,
                         &nt.key(if nt.has(var) { var } else { full }),
                         e,

@@ -193,11 +193,7 @@ fn main() {
             };
             let missed = matches!(cli.cmd, Command::Check { .. })
                 && out.json["missed"].as_array().is_some_and(|m| !m.is_empty());
-            if r.is_err() || missed {
-                1
-            } else {
-                0
-            }
+            if r.is_err() || missed { 1 } else { 0 }
         }
         Err(e) => {
             if cli.json {

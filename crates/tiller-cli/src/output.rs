@@ -1,9 +1,9 @@
 //! Output helpers: JSON values (matrices as arrays of rows, complex numbers as `[re, im]`,
 //! non-finite or absent values as null) and plain-text tables.
 
-use serde_json::{json, Value};
+use serde_json::{Value, json};
 use std::fmt::Write;
-use tiller::{c64, MatRef};
+use tiller::{MatRef, c64};
 
 /// A number, or null when it is not finite.
 pub fn num(x: f64) -> Value {
@@ -71,11 +71,7 @@ pub fn fmt_num(x: f64) -> String {
         } else {
             s
         };
-        if s == "-0" {
-            "0".into()
-        } else {
-            s
-        }
+        if s == "-0" { "0".into() } else { s }
     } else {
         format!("{x:.5e}")
     }

@@ -5,7 +5,7 @@
 //!
 //! zero x(−1), y(−1), u(−1). The measurement is the full state x.
 
-use crate::layout::{dot, load, Layout};
+use crate::layout::{Layout, dot, load};
 use crate::{Controller, Real};
 
 const K1: usize = 0;

@@ -28,7 +28,7 @@ mod real;
 mod state_feedback;
 
 pub use dlqti::Dlqti;
-pub use layout::{dot, gemv, gemv_fixed, gemv_inline, Columns};
+pub use layout::{Columns, dot, gemv, gemv_fixed, gemv_inline};
 pub use lqg::{BadBlock, Lqg};
 pub use lqg_fixed::LqgFixed;
 pub use lqi::Lqi;

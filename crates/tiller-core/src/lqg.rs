@@ -14,7 +14,7 @@
 //!
 //! with M formed in f64 by [`Lqg::load`] (then rounded once to `R`).
 
-use crate::layout::{gemv, gemv_inline, Layout};
+use crate::layout::{Layout, gemv, gemv_inline};
 use crate::{Controller, Real};
 
 /// Block order in the buffer: M, (n_a + m) × (n_a + 2p), column-major.

@@ -3,7 +3,7 @@
 //! natural form in firmware, and the fast path of a simulation whose sizes are known when
 //! it is compiled.
 
-use crate::layout::{gemv_fixed, Columns};
+use crate::layout::{Columns, gemv_fixed};
 use crate::lqg::{BadBlock, Design};
 use crate::{Controller, Real};
 
@@ -216,8 +216,8 @@ impl<R: Real, const NA: usize, const M: usize, const P: usize> Controller<R>
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::layout::tests::lcg;
     use crate::Lqg;
+    use crate::layout::tests::lcg;
     use std::{vec, vec::Vec};
 
     /// The fixed runtime against the buffer runtime over a random design and 200 samples:

@@ -6,7 +6,7 @@
 //! forward-Euler step of ẋ_i = r − y at the rate the controller runs). Zero x_i(0). The
 //! measurement is the full state x.
 
-use crate::layout::{dot, load, Layout};
+use crate::layout::{Layout, dot, load};
 use crate::{Controller, Real};
 
 const KX: usize = 0;

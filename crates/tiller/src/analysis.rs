@@ -9,7 +9,7 @@
 use crate::c64;
 use crate::error::{ModelError, Result};
 use crate::linalg::{self, rank, rank_c};
-use crate::lti::{damp, Domain, StateSpace};
+use crate::lti::{Domain, StateSpace, damp};
 use faer::{Mat, MatRef};
 
 /// The controllability matrix [B, AB, …, Aⁿ⁻¹B].

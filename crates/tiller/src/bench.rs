@@ -1,7 +1,7 @@
 //! Standard benchmark workloads, shared by `tiller bench` and `cargo bench`, so users can
 //! compare tiller with other tools on their own machine with the same inputs.
 
-use crate::discretize::{c2d, Method};
+use crate::discretize::{Method, c2d};
 use crate::lti::{Domain, StateSpace};
 use crate::rng::Rng;
 use std::time::Instant;
@@ -301,10 +301,12 @@ pub fn bench_monte_carlo(budget_s: f64) -> SimRow {
         limits: crate::sim::Limits::none(),
         disturbances: crate::sim::Profile::none(),
     };
-    let make = || -> Box<dyn tiller_core::Controller<f64>> { Box::new(d.runtime()) };
+    let rt = d.runtime();
+    let seeds = crate::sim::seeds(1, runs);
     let timing = time(
         || {
-            let mc = crate::sim::monte_carlo(&h.model, &make, &sc, runs).expect("the runs run");
+            let mc =
+                crate::sim::monte_carlo(&h.model, &rt, &sc, &seeds, None).expect("the runs run");
             std::hint::black_box(mc);
         },
         budget_s,
@@ -325,7 +327,7 @@ pub fn bench_monte_carlo(budget_s: f64) -> SimRow {
 /// three states ν; `kinematics` adds η = [x, y, ψ]) integrated by RK4 for 10⁵ steps of
 /// 10 ms under constant forces.
 pub fn bench_nonlinear(budget_s: f64, kinematics: bool) -> SimRow {
-    use crate::sim::ode::{rk4_step, Plant, Workspace};
+    use crate::sim::ode::{Plant, Workspace, rk4_step};
     let ship = crate::plants::Fossen3Dof::cybership1(0.04)
         .nonlinear(kinematics)
         .expect("the CyberShip I parameters are valid");

@@ -21,7 +21,7 @@
 use crate::c64;
 use crate::error::{ModelError, Result};
 use crate::linalg::{self, block2, expm, expm_zoh, logm};
-use crate::lti::{ss2tf, tf2ss, Domain, Poly, StateSpace, Tf};
+use crate::lti::{Domain, Poly, StateSpace, Tf, TfMatrix, ss2tf, tf2ss};
 use faer::Mat;
 
 /// A discretisation method.
@@ -288,7 +288,7 @@ pub fn d2c(sys: &StateSpace, method: Method) -> Result<StateSpace> {
                 Some(w) => {
                     return Err(ModelError::BadParameter(format!(
                         "prewarp frequency must be in (0, π/Ts), got {w}"
-                    )))
+                    )));
                 }
             };
             let id = Mat::<f64>::identity(n, n);
@@ -315,6 +315,31 @@ pub fn d2c(sys: &StateSpace, method: Method) -> Result<StateSpace> {
             other.name()
         ))),
     }
+}
+
+/// c2d of every entry of a transfer matrix (each SISO entry by [`c2d_tf`], so the
+/// channels stay exact: no common-denominator realisation of the whole matrix).
+///
+/// ```
+/// use tiller::discretize::{c2d_tfm, Method};
+/// use tiller::lti::{Domain, Tf, TfMatrix};
+/// let (g1, g2) = (Tf::new(&[1.0], &[1.0, 1.0], Domain::Continuous)?, Tf::new(&[2.0], &[1.0, 3.0], Domain::Continuous)?);
+/// let g = TfMatrix::new(vec![vec![g1, g2]])?;
+/// let gd = c2d_tfm(&g, 0.1, Method::Zoh)?;
+/// assert_eq!(gd.entries()[0].len(), 2);
+/// # Ok::<(), tiller::ModelError>(())
+/// ```
+pub fn c2d_tfm(g: &TfMatrix, ts: f64, method: Method) -> Result<TfMatrix> {
+    let rows = g
+        .entries()
+        .iter()
+        .map(|r| {
+            r.iter()
+                .map(|e| c2d_tf(e, ts, method))
+                .collect::<Result<Vec<_>>>()
+        })
+        .collect::<Result<Vec<_>>>()?;
+    TfMatrix::new(rows)
 }
 
 /// c2d of a SISO transfer function: matched directly, every other method through a

@@ -31,10 +31,11 @@ pub mod metrics;
 pub mod plants;
 pub mod riccati;
 pub mod rng;
+pub mod signal;
 pub mod sim;
 
-pub use error::{ModelError, RiccatiError};
-pub use faer::{c64, Mat, MatRef};
+pub use error::{ModelError, RiccatiError, SimError};
+pub use faer::{Mat, MatRef, c64};
 
 // The README's Rust example is compiled and run as a doctest, so it stays true.
 #[cfg(doctest)]

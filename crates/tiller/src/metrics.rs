@@ -11,7 +11,7 @@
 //! - [`Indices`]: all of them per channel for a recorded run; [`RunningIndices`]: the same
 //!   accumulated while the run goes, storing nothing.
 
-use crate::sim::Trace;
+use crate::signal::Trace;
 
 /// Which tool's definitions [`step_info`] follows (docs/metrics.md compares them).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -65,11 +65,7 @@ fn step_info_pc(t: &[f64], y: &[f64], yf: f64, o: &StepInfoOptions) -> StepInfo 
         .iter()
         .enumerate()
         .fold((0, f64::NEG_INFINITY), |(i, m), (k, v)| {
-            if v.abs() > m {
-                (k, v.abs())
-            } else {
-                (i, m)
-            }
+            if v.abs() > m { (k, v.abs()) } else { (i, m) }
         });
     let (peak, peak_time) = (peak, t[pk]);
     if yf == 0.0 || !yf.is_finite() {
@@ -558,7 +554,7 @@ impl RunningIndices {
     }
 }
 
-impl crate::sim::Sink for RunningIndices {
+impl crate::signal::Sink for RunningIndices {
     // Inlined into the simulator's loop: a few stores per sample (the fold is a call
     // once per block).
     #[inline(always)]

@@ -2,7 +2,7 @@
 
 use super::Output;
 use crate::error::CliError;
-use crate::file::{parse_model, Doc};
+use crate::file::{Doc, parse_model};
 use crate::output as out;
 use serde_json::json;
 use std::fmt::Write;
@@ -16,8 +16,8 @@ pub fn run(path: &Path) -> Result<Output, CliError> {
     let sys = spec
         .model
         .to_ss()
-        .map_err(|e| CliError::model(&doc.file, "model", e))?;
-    let num = |e| CliError::model(&doc.file, "model", e);
+        .map_err(|e| CliError::at(&doc.file, "model", e))?;
+    let num = |e| CliError::at(&doc.file, "model", e);
     let poles = sys.poles().map_err(num)?;
     let dc = sys.dcgain();
     let zeros = if sys.m() == sys.p() {

@@ -3,7 +3,7 @@
 use super::Output;
 use crate::error::CliError;
 use crate::output as out;
-use serde_json::{json, Map, Value};
+use serde_json::{Map, Value, json};
 use std::fmt::Write;
 
 /// Workload names, in run order.
@@ -16,13 +16,13 @@ pub fn run(only: Option<&str>, budget: f64) -> Result<Output, CliError> {
             "--budget: must be a number of seconds >= 0, got {budget}"
         )));
     }
-    if let Some(o) = only {
-        if !WORKLOADS.contains(&o) {
-            return Err(CliError::usage(format!(
-                "--only: unknown workload \"{o}\" (known: {})",
-                WORKLOADS.join(", ")
-            )));
-        }
+    if let Some(o) = only
+        && !WORKLOADS.contains(&o)
+    {
+        return Err(CliError::usage(format!(
+            "--only: unknown workload \"{o}\" (known: {})",
+            WORKLOADS.join(", ")
+        )));
     }
     let mut json = Map::new();
     let mut t = String::new();

@@ -9,12 +9,12 @@
 //! "tiller_key", scale = s }` compares want with s·got of another key (a matrix printed
 //! ×10³). Keys tiller does not compute are listed as unchecked, never passed.
 
-use super::design::design_doc;
 use super::Output;
+use super::design::design_doc;
 use crate::error::CliError;
-use crate::file::{parse_model, Doc, Model, Node, Table};
+use crate::file::{Doc, Model, Node, Table, parse_model};
 use crate::output as out;
-use serde_json::{json, Map, Value};
+use serde_json::{Map, Value, json};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -30,24 +30,24 @@ fn computed(path: &Path, doc: &Doc) -> Result<Map<String, Value>, CliError> {
     }
     let spec = parse_model(doc)?;
     let ss_of = |m: &Model| m.to_ss().ok();
-    if let Some(s) = ss_of(&spec.model) {
-        if s.ts().is_some() {
-            got.insert("ad".into(), out::mat(s.a()));
-            got.insert("bd".into(), out::mat(s.b()));
-        }
+    if let Some(s) = ss_of(&spec.model)
+        && s.ts().is_some()
+    {
+        got.insert("ad".into(), out::mat(s.a()));
+        got.insert("bd".into(), out::mat(s.b()));
     }
     let continuous = spec.continuous.as_ref().or(match spec.model.domain().ts() {
         None => Some(&spec.model),
         Some(_) => None,
     });
-    if let Some(c) = continuous {
-        if let Some(s) = ss_of(c) {
-            got.insert("a_c".into(), out::mat(s.a()));
-            got.insert("b_c".into(), out::mat(s.b()));
-            if let Ok(g) = tiller::lti::ss2tf(&s) {
-                got.insert("tf_num".into(), out::grid(&g.nums()));
-                got.insert("tf_den".into(), out::grid(&g.dens()));
-            }
+    if let Some(c) = continuous
+        && let Some(s) = ss_of(c)
+    {
+        got.insert("a_c".into(), out::mat(s.a()));
+        got.insert("b_c".into(), out::mat(s.b()));
+        if let Ok(g) = tiller::lti::ss2tf(&s) {
+            got.insert("tf_num".into(), out::grid(&g.nums()));
+            got.insert("tf_den".into(), out::grid(&g.dens()));
         }
     }
     if doc.root.contains_key("design") {
@@ -176,7 +176,7 @@ pub fn run(path: &Path) -> Result<Output, CliError> {
                 return Err(doc.err(
                     &format!("expected.map.{key}"),
                     "must be a table { key = .., scale = .. }",
-                ))
+                ));
             }
             None => (key.clone(), 1.0),
         };
@@ -203,7 +203,7 @@ pub fn run(path: &Path) -> Result<Output, CliError> {
                 return Err(doc.err(
                     &format!("expected.tolerance.{key}"),
                     "must be a table { rel = .., abs = .. }",
-                ))
+                ));
             }
         };
         let off = match offset.get(key) {

@@ -2,13 +2,13 @@
 
 use super::Output;
 use crate::error::CliError;
-use crate::file::{discretize_tfm, parse_model, with_prewarp, Doc, Model};
+use crate::file::{Doc, Model, parse_model, with_prewarp};
 use crate::output as out;
-use serde_json::{json, Value};
+use serde_json::{Value, json};
 use std::fmt::Write;
 use std::path::Path;
-use tiller::discretize::{c2d, d2c, d2c_tf, Method, METHOD_NAMES};
-use tiller::lti::{ss2tf, Domain, TfMatrix};
+use tiller::discretize::{METHOD_NAMES, Method, c2d, d2c, d2c_tf};
+use tiller::lti::{Domain, TfMatrix, ss2tf};
 
 /// Parses `--method` and `--prewarp`.
 pub fn method(name: &str, prewarp: Option<f64>) -> Result<Method, CliError> {
@@ -101,10 +101,10 @@ pub fn run_c2d(path: &Path, ts: f64, method: Method) -> Result<Output, CliError>
             "c2d needs a continuous model; this one is already discrete (use d2c)",
         ));
     }
-    let num = |e| CliError::model(&doc.file, "model", e);
+    let num = |e| CliError::at(&doc.file, "model", e);
     let d = match model {
         Model::Ss(s) => Model::Ss(Box::new(c2d(s, ts, method).map_err(num)?)),
-        Model::Tf(g) => Model::Tf(discretize_tfm(g, ts, method).map_err(num)?),
+        Model::Tf(g) => Model::Tf(tiller::discretize::c2d_tfm(g, ts, method).map_err(num)?),
     };
     Ok(render(&d, Some(method)))
 }
@@ -125,7 +125,7 @@ pub fn run_d2c(path: &Path, method: Method) -> Result<Output, CliError> {
             "d2c needs a discrete model; this one is continuous",
         ));
     }
-    let num = |e| CliError::model(&doc.file, "model", e);
+    let num = |e| CliError::at(&doc.file, "model", e);
     let c = match &spec.model {
         Model::Ss(s) => Model::Ss(Box::new(d2c(s, method).map_err(num)?)),
         Model::Tf(g) => {
@@ -150,7 +150,7 @@ pub fn run_tf(path: &Path) -> Result<Output, CliError> {
     let doc = Doc::load(path)?;
     let spec = parse_model(&doc)?;
     let g = match &spec.model {
-        Model::Ss(s) => ss2tf(s).map_err(|e| CliError::model(&doc.file, "model", e))?,
+        Model::Ss(s) => ss2tf(s).map_err(|e| CliError::at(&doc.file, "model", e))?,
         Model::Tf(g) => g.clone(),
     };
     Ok(Output {

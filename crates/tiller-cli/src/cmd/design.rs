@@ -1,20 +1,19 @@
 //! `tiller design FILE`: the `[design]` of a file on its `[model]` (after any
 //! `discretize`). Kinds: `dlqr`, `lqr`, `kalman`, `lqg`, `dlqt-i`, `lqi`.
 
-use super::riccati::{poles_text, report_json, report_text};
 use super::Output;
+use super::riccati::{poles_text, report_json, report_text};
 use crate::error::CliError;
-use crate::file::{parse_model, Doc, ModelSpec, Node, Table};
+use crate::file::{Doc, ModelSpec, Node, Table, parse_model};
 use crate::output as out;
-use serde_json::{json, Map, Value};
+use serde_json::{Map, Value, json};
 use std::fmt::Write;
 use std::path::Path;
 use tiller::design;
 use tiller::lti::StateSpace;
 use tiller::riccati::{Options, Problem, Report};
 use tiller::sim::Feedback;
-use tiller::{c64, Mat};
-use tiller_core::Controller;
+use tiller::{Mat, c64};
 
 /// Design kinds `kind = ...` accepts.
 pub const KINDS: &[&str] = &["dlqr", "lqr", "kalman", "lqg", "dlqt-i", "lqi"];
@@ -32,7 +31,7 @@ pub struct Designed {
     items: Vec<Item>,
     reports: Vec<(&'static str, Report)>,
     /// The tiller-core runtime and what it measures (none for a Kalman filter alone).
-    pub runtime: Option<(Box<dyn Controller<f64>>, Feedback)>,
+    pub runtime: Option<(design::Runtime, Feedback)>,
     /// The model the design is for (after any `discretize`).
     pub model: StateSpace,
     /// The parsed `[model]`.
@@ -107,8 +106,8 @@ pub fn design_doc(doc: &Doc) -> Result<Designed, CliError> {
     let sys = spec
         .model
         .to_ss()
-        .map_err(|e| CliError::model(&doc.file, "model", e))?;
-    let rerr = |e| CliError::riccati(&doc.file, "design", e);
+        .map_err(|e| CliError::at(&doc.file, "model", e))?;
+    let rerr = |e| CliError::at(&doc.file, "design", e);
     let discrete = sys.domain().is_discrete();
     let (n, m, p) = (sys.n(), sys.m(), sys.p());
     let need = |k: &str, size: usize| -> Result<Mat<f64>, CliError> {
@@ -172,7 +171,7 @@ pub fn design_doc(doc: &Doc) -> Result<Designed, CliError> {
                 design::lqr_with(&prob, &o)
             }
             .map_err(rerr)?;
-            let rt = lq.runtime_buf();
+            let rt = lq.runtime();
             Ok(Designed {
                 kind: if discrete { "dlqr" } else { "lqr" },
                 items: vec![
@@ -181,7 +180,7 @@ pub fn design_doc(doc: &Doc) -> Result<Designed, CliError> {
                     Item::Poles("poles", "closed-loop poles eig(A - BK)", lq.poles),
                 ],
                 reports: vec![("riccati", lq.report)],
-                runtime: Some((Box::new(rt), Feedback::State)),
+                runtime: Some((rt.into(), Feedback::State)),
                 model: sys,
                 spec,
             })
@@ -236,10 +235,10 @@ pub fn design_doc(doc: &Doc) -> Result<Designed, CliError> {
             ])?;
             domain_check(true, "lqr")?;
             for (k, want) in [("precompensate", "dcgain"), ("augment", "velocity")] {
-                if let Some(v) = t.string(k)? {
-                    if v != want {
-                        return Err(t.err(k, format!("only \"{want}\" is supported, not \"{v}\"")));
-                    }
+                if let Some(v) = t.string(k)?
+                    && v != want
+                {
+                    return Err(t.err(k, format!("only \"{want}\" is supported, not \"{v}\"")));
                 }
             }
             let na = n + p;
@@ -252,7 +251,7 @@ pub fn design_doc(doc: &Doc) -> Result<Designed, CliError> {
                     return Err(t.err(
                         "q_kf",
                         format!("unknown value \"{s}\" (a matrix, a diagonal or \"ca'ca\")"),
-                    ))
+                    ));
                 }
                 Some(_) => Some(need("q_kf", na)?),
             };
@@ -288,7 +287,7 @@ pub fn design_doc(doc: &Doc) -> Result<Designed, CliError> {
                     ),
                 ],
                 reports: vec![("regulator", d.report), ("estimator", kal.report)],
-                runtime: Some((Box::new(rt), Feedback::Output)),
+                runtime: Some((rt.into(), Feedback::Output)),
                 model: sys,
                 spec,
             })
@@ -318,7 +317,7 @@ pub fn design_doc(doc: &Doc) -> Result<Designed, CliError> {
                     Item::Poles("poles", "closed-loop poles eig(A~ + B~K)", d.poles),
                 ],
                 reports: vec![("riccati", d.report)],
-                runtime: Some((Box::new(rt), Feedback::State)),
+                runtime: Some((rt.into(), Feedback::State)),
                 model: sys,
                 spec,
             })
@@ -329,10 +328,7 @@ pub fn design_doc(doc: &Doc) -> Result<Designed, CliError> {
             let r = need("r", m)?;
             let d = design::lqi(&sys, q.as_ref(), r.as_ref()).map_err(rerr)?;
             // A continuous LQI runs in the simulator only at a sample time; discrete runs.
-            let rt = d
-                .runtime(None)
-                .ok()
-                .map(|rt| (Box::new(rt) as Box<dyn Controller<f64>>, Feedback::State));
+            let rt = d.runtime(None).ok().map(|rt| (rt.into(), Feedback::State));
             Ok(Designed {
                 kind: "lqi",
                 items: vec![
@@ -371,14 +367,12 @@ fn noise_weights(
         Some(q) => q,
         None => match &spec.noise {
             Some(crate::file::Noise { w: Some(w), .. }) if w.nrows() == nw => w.clone(),
-            _ => {
-                return Err(t.err(
-                    "qn",
-                    format!(
-                        "missing: the process-noise covariance ({nw}x{nw}, or [model.noise] w or w_var)"
-                    ),
-                ))
-            }
+            _ => return Err(t.err(
+                "qn",
+                format!(
+                    "missing: the process-noise covariance ({nw}x{nw}, or [model.noise] w or w_var)"
+                ),
+            )),
         },
     };
     let rn = match t.weight("rn", p)? {

@@ -6,7 +6,7 @@ use super::Output;
 use crate::error::CliError;
 use crate::file::{Doc, Node, Table};
 use crate::output as out;
-use serde_json::{json, Value};
+use serde_json::{Value, json};
 use std::fmt::Write;
 use std::path::Path;
 use tiller::riccati::{self, LaubSteps, Method, Options, Problem, Report, Solution};
@@ -185,7 +185,7 @@ pub fn run(
     let doc = Doc::load(path)?;
     let p = problem(&doc)?;
     let o = Options { method, strict };
-    let rerr = |e| CliError::riccati(&doc.file, "", e);
+    let rerr = |e| CliError::at(&doc.file, "", e);
     let sol: Solution = match eq {
         Equation::Dare => riccati::dare_with(&p, &o),
         Equation::Care => riccati::care_with(&p, &o),

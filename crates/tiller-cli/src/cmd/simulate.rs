@@ -6,17 +6,17 @@
 //! (`nonlinear = true` in `[model]`) between the controller's samples. Open loops sample a
 //! continuous model exactly (ZOH at `[simulation] ts`).
 
-use super::design::design_doc;
 use super::Output;
+use super::design::design_doc;
 use crate::error::CliError;
 use crate::file::{Doc, Node, Table};
 use crate::output as out;
-use serde_json::{json, Value};
+use serde_json::{Value, json};
 use std::fmt::Write as _;
-use std::io::Write as _;
 use std::path::Path;
-use tiller::metrics::{regulation_settling, step_info, Indices, StepInfoOptions};
-use tiller::sim::{simulate, Limits, Noise, Profile, Scenario, Sink, Trace};
+use tiller::metrics::{Indices, StepInfoOptions, regulation_settling, step_info};
+use tiller::sim::{Limits, Noise, PassThrough, Plant, Profile, Scenario, Sink, Trace, simulate};
+use tiller_core::Controller as _;
 
 /// Runs from this many samples on get a progress bar (when one is wanted at all).
 const LONG_RUN: usize = 200_000;
@@ -43,10 +43,10 @@ impl<S: Sink> Sink for Ticking<'_, S> {
     fn sample(&mut self, t: f64, r: &[f64], y: &[f64], u: &[f64], x: &[f64]) {
         self.inner.sample(t, r, y, u, x);
         self.k += 1;
-        if let Some(b) = self.bar {
-            if self.k.is_multiple_of(4096) {
-                b.inc(4096);
-            }
+        if let Some(b) = self.bar
+            && self.k.is_multiple_of(4096)
+        {
+            b.inc(4096);
         }
     }
     fn estimate(&mut self, yhat: &[f64], xhat: &[f64]) {
@@ -155,7 +155,7 @@ fn model_noise(
     }
     let np = plant_states(spec, n);
     let g = faer::Mat::from_fn(np, g.ncols(), |i, j| if i < n { g[(i, j)] } else { 0.0 });
-    Noise::new(g, w, v, seed).map_err(|e| CliError::model(&doc.file, "model.noise", e))
+    Noise::new(g, w, v, seed).map_err(|e| CliError::at(&doc.file, "model.noise", e))
 }
 
 /// A profile `key = [{ t = .., <field> = [..], slope = [..] }, ...]` (steps, or ramps with
@@ -200,10 +200,10 @@ fn profile(
         let sub = Table::new(t.doc(), &t.key(&ik), tb);
         sub.only(&["t", field, "slope"])?;
         let tt = sub.number("t")?.ok_or_else(|| sub.err("t", "missing"))?;
-        if let Some((prev, _, _)) = out.last() {
-            if tt <= *prev {
-                return Err(sub.err("t", format!("times must increase: {tt} follows {prev}")));
-            }
+        if let Some((prev, _, _)) = out.last()
+            && tt <= *prev
+        {
+            return Err(sub.err("t", format!("times must increase: {tt} follows {prev}")));
         }
         let v = sub
             .vector(field)?
@@ -217,7 +217,7 @@ fn profile(
         }
         out.push((tt, v, slope));
     }
-    Profile::ramps(out, width).map_err(|e| CliError::model(&t.doc().file, &t.key(key), e))
+    Profile::ramps(out, width).map_err(|e| CliError::at(&t.doc().file, &t.key(key), e))
 }
 
 /// `step_info = "matlab" | "python-control"`.
@@ -345,37 +345,105 @@ fn saturation(t: &Table, m: usize) -> Result<Limits, CliError> {
     Ok(lim)
 }
 
+/// A kept trace written as `--csv` (the columns of [`tiller::signal::CsvWriter`]).
 fn csv(path: &Path, tr: &Trace) -> std::io::Result<()> {
     let (n, m, p, nr) = tr.dims;
-    let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
-    let mut head = vec!["t".to_string()];
-    head.extend((0..nr).map(|i| format!("r_{i}")));
-    head.extend((0..p).map(|i| format!("y_{i}")));
     let est = !tr.yhat.is_empty();
-    if est {
-        head.extend((0..p).map(|i| format!("yhat_{i}")));
-    }
-    head.extend((0..m).map(|i| format!("u_{i}")));
-    head.extend((0..n).map(|i| format!("x_{i}")));
-    writeln!(w, "{}", head.join(","))?;
+    let mut w = tiller::signal::CsvWriter::new(std::fs::File::create(path)?, tr.dims, est)?;
+    let rows = |v: &'_ [f64], width: usize, k: usize| -> Vec<f64> {
+        v[k * width..(k + 1) * width].to_vec()
+    };
     for k in 0..tr.len() {
-        let mut row = vec![format!("{}", tr.t[k])];
-        let cols = |v: &[f64], width: usize| {
-            v[k * width..(k + 1) * width]
-                .iter()
-                .map(|x| format!("{x}"))
-                .collect::<Vec<_>>()
-        };
-        row.extend(cols(&tr.r, nr));
-        row.extend(cols(&tr.y, p));
         if est {
-            row.extend(cols(&tr.yhat, p));
+            w.estimate(&rows(&tr.yhat, p, k), &rows(&tr.xhat, tr.nxhat, k));
         }
-        row.extend(cols(&tr.u, m));
-        row.extend(cols(&tr.x, n));
-        writeln!(w, "{}", row.join(","))?;
+        w.sample(
+            tr.t[k],
+            &rows(&tr.r, nr, k),
+            &rows(&tr.y, p, k),
+            &rows(&tr.u, m, k),
+            &rows(&tr.x, n, k),
+        );
     }
-    w.flush()
+    w.finish().map(|_| ())
+}
+
+/// The most a run keeps in memory as a whole trace (for its plot, step metrics and
+/// regulation settling times); longer runs stream (CSV, indices). 2 GB.
+pub const TRACE_BUDGET: u128 = 2_000_000_000;
+
+/// Runs whose trace takes at most this are kept whole whatever they report. 256 MB.
+pub const SMALL_TRACE: u128 = 256_000_000;
+
+/// Where a run's samples go: a trace kept whole (when the results need it), the CSV
+/// streamed as the samples come, and otherwise running indices.
+struct RunSinks {
+    trace: Option<Trace>,
+    csv: Option<(tiller::signal::CsvWriter<std::fs::File>, std::path::PathBuf)>,
+    running: Option<tiller::metrics::RunningIndices>,
+}
+
+impl RunSinks {
+    fn new(
+        dims: (usize, usize, usize, usize),
+        nxhat: usize,
+        n_steps: usize,
+        keep: bool,
+        csv_path: Option<&Path>,
+    ) -> Result<RunSinks, CliError> {
+        let (_, m, p, nr) = dims;
+        let csv = match csv_path {
+            None => None,
+            Some(path) => {
+                let usage =
+                    |e: std::io::Error| CliError::usage(format!("--csv {}: {e}", path.display()));
+                let f = std::fs::File::create(path).map_err(usage)?;
+                let w = tiller::signal::CsvWriter::new(f, dims, nxhat > 0).map_err(usage)?;
+                Some((w, path.to_path_buf()))
+            }
+        };
+        Ok(RunSinks {
+            trace: keep.then(|| Trace::with_capacity(dims, n_steps)),
+            csv,
+            running: (!keep).then(|| tiller::metrics::RunningIndices::new(p, m, nr == p)),
+        })
+    }
+
+    /// Flushes the CSV; the kept trace and the running indices.
+    #[allow(clippy::type_complexity)]
+    fn finish(self) -> Result<(Option<Trace>, Option<tiller::metrics::RunningIndices>), CliError> {
+        if let Some((w, path)) = self.csv {
+            w.finish()
+                .map_err(|e| CliError::usage(format!("--csv {}: {e}", path.display())))?;
+        }
+        Ok((self.trace, self.running))
+    }
+}
+
+impl Sink for RunSinks {
+    #[inline]
+    fn sample(&mut self, t: f64, r: &[f64], y: &[f64], u: &[f64], x: &[f64]) {
+        if let Some(tr) = &mut self.trace {
+            tr.sample(t, r, y, u, x);
+        }
+        if let Some((w, _)) = &mut self.csv {
+            w.sample(t, r, y, u, x);
+        }
+        if let Some(acc) = &mut self.running {
+            acc.sample(t, r, y, u, x);
+        }
+    }
+    fn estimate(&mut self, yhat: &[f64], xhat: &[f64]) {
+        if let Some(tr) = &mut self.trace {
+            tr.estimate(yhat, xhat);
+        }
+        if let Some((w, _)) = &mut self.csv {
+            w.estimate(yhat, xhat);
+        }
+    }
+    fn wants_estimates(&self) -> bool {
+        self.trace.is_some() || self.csv.as_ref().is_some_and(|(w, _)| w.wants_estimates())
+    }
 }
 
 /// Runs the command.
@@ -435,13 +503,12 @@ pub fn run_designed(
         return Err(t.err("seed", "has no effect without noise = true"));
     }
     let nonlinear = designed.spec.nonlinear.clone();
-    if nonlinear.is_none() {
-        if let Some(k) = ["integrator", "substeps", "rtol", "atol"]
+    if nonlinear.is_none()
+        && let Some(k) = ["integrator", "substeps", "rtol", "atol"]
             .into_iter()
             .find(|k| t.has(k))
-        {
-            return Err(t.err(k, "is for a nonlinear plant (nonlinear = true in [model])"));
-        }
+    {
+        return Err(t.err(k, "is for a nonlinear plant (nonlinear = true in [model])"));
     }
     let how = integrator(&t)?;
     let (mut ctrl, feedback) = designed.runtime.ok_or_else(|| {
@@ -501,34 +568,62 @@ pub fn run_designed(
             &format!("the plant has {} inputs", sys.m()),
         )?,
     };
-    let mut tr = Trace::with_capacity((np, sys.m(), sys.p(), nr), n_steps);
+    // Step metrics (one step from rest), regulation settling (no references) and the plot
+    // read the whole run; the indices and the CSV are streamed, so a run too long to keep
+    // runs in bounded memory without them.
+    let ref_times: Vec<f64> = steps.times().collect();
+    let step_case =
+        ref_times.len() == 1 && nr == sys.p() && ref_times[0] <= 0.0 && steps.is_steps();
+    let regulation_case = ref_times.is_empty();
+    let dims = (np, sys.m(), sys.p(), nr);
+    let nxhat = ctrl.state_estimate().len();
+    let bytes = tiller::signal::trace_bytes(dims, nxhat, n_steps);
+    let fits = bytes <= TRACE_BUDGET;
+    if plot_path.is_some() && !fits {
+        return Err(t.err(
+            "t_final",
+            format!(
+                "{n_steps} samples: --plot keeps every sample, {} MB, more than the {} MB allowed (drop --plot: the run streams to --csv)",
+                bytes / 1_000_000,
+                TRACE_BUDGET / 1_000_000
+            ),
+        ));
+    }
+    // A short run is kept anyway: its indices are then summed from the trace, as before
+    // streaming existed (the streamed sums agree to ~1e-11 relative, not bit for bit).
+    let keep =
+        fits && (plot_path.is_some() || step_case || regulation_case || bytes <= SMALL_TRACE);
+    let mut sinks = RunSinks::new(dims, nxhat, n_steps, keep, csv_path)?;
     let bar = (progress && n_steps >= LONG_RUN).then(|| progress_bar(n_steps as u64, "samples"));
     let mut sink = Ticking {
-        inner: &mut tr,
+        inner: &mut sinks,
         bar: bar.as_ref(),
         k: 0,
     };
-    let outcome = match &nonlinear {
-        None => simulate(&sys, ctrl.as_mut(), &sc, &mut sink),
-        Some(plant) => {
-            tiller::sim::simulate_continuous(plant, ctrl.as_mut(), &sc, ts, how, &mut sink)
-        }
-    }
-    .map_err(|e| CliError::model(&doc.file, "simulation", e))?;
+    let plant = match &nonlinear {
+        None => Plant::from(&sys),
+        Some(nl) => Plant::Nonlinear {
+            ode: nl,
+            ts,
+            integrator: how,
+        },
+    };
+    // Monte-Carlo runs start from copies of the designed runtime (each reset).
+    let template = ctrl.clone();
+    let outcome = simulate(&plant, &mut ctrl, &sc, &mut sink)
+        .map_err(|e| CliError::at(&doc.file, "simulation", e))?;
     if let Some(b) = bar {
         b.finish_and_clear();
     }
-    // The CSV is written before a divergence is reported, so the partial run is kept.
-    if let Some(p) = csv_path {
-        csv(p, &tr).map_err(|e| CliError::usage(format!("--csv {}: {e}", p.display())))?;
-    }
-    if let Some(pp) = plot_path {
+    // The CSV is flushed before a divergence is reported, so the partial run is kept.
+    let (tr, running) = sinks.finish()?;
+    if let (Some(pp), Some(tr)) = (plot_path, &tr) {
         let labels = crate::plot::Labels {
             title: &format!("{} ({} loop)", doc.file, designed.kind),
             outputs: sys.output_names(),
             inputs: sys.input_names(),
         };
-        crate::plot::plot(pp, &tr, &labels)
+        crate::plot::plot(pp, tr, &labels)
             .map_err(|e| CliError::usage(format!("--plot {}: {e}", pp.display())))?;
     }
     if let Some(k) = outcome.diverged_at {
@@ -536,42 +631,37 @@ pub fn run_designed(
             "{}: the simulation diverged at sample {k} (t = {}): NaN/Inf in the state, output or control{}",
             doc.file,
             k as f64 * ts,
-            csv_path.map_or(String::new(), |p| format!("; the {k} samples before it are in {}", p.display()))
+            csv_path.map_or(String::new(), |p| format!(
+                "; the {k} samples before it are in {}",
+                p.display()
+            ))
         )));
     }
-    let (n, m, p, _) = tr.dims;
-    let idx = Indices::of_trace(&tr);
+    let (n, m, p, _) = dims;
+    // From the kept trace as before (bit for bit); streamed, the same sums to ~1e-11.
+    let idx = match (&tr, running) {
+        (Some(tr), _) => Indices::of_trace(tr),
+        (None, Some(acc)) => acc.finish(),
+        (None, None) => unreachable!("a run keeps its trace or its running indices"),
+    };
     let (ise, isu, var_e, var_u, iae_v, itae_v) = (
         &idx.ise, &idx.isu, &idx.var_e, &idx.var_u, &idx.iae, &idx.itae,
     );
     let mc = if runs > 1 {
-        // Each run re-creates the controller from the same (deterministic) design.
-        let make = || -> Box<dyn tiller_core::Controller<f64>> {
-            design_doc(doc)
-                .ok()
-                .and_then(|d| d.runtime)
-                .map(|(c, _)| c)
-                .expect("the design succeeded above and is deterministic")
-        };
         let bar = progress.then(|| progress_bar(runs, "runs"));
         let tick = || {
             if let Some(b) = &bar {
                 b.inc(1);
             }
         };
-        let mc = match &nonlinear {
-            None => tiller::sim::monte_carlo_with(&sys, &make, &sc, runs as usize, &tick),
-            Some(plant) => tiller::sim::monte_carlo_continuous(
-                plant,
-                ts,
-                how,
-                &make,
-                &sc,
-                runs as usize,
-                &tick,
-            ),
-        }
-        .map_err(|e| CliError::model(&doc.file, "simulation", e));
+        let mc = tiller::sim::monte_carlo(
+            &plant,
+            &template,
+            &sc,
+            &tiller::sim::seeds(seed, runs as usize),
+            Some(&tick),
+        )
+        .map_err(|e| CliError::at(&doc.file, "simulation", e));
         if let Some(b) = &bar {
             b.finish_and_clear();
         }
@@ -625,10 +715,21 @@ pub fn run_designed(
                 .collect::<String>()
         );
     }
+    if (step_case || regulation_case) && tr.is_none() {
+        let _ = writeln!(
+            text,
+            "\n{} need every sample: {n_steps} samples take {} MB, more than the {} MB kept; not computed",
+            if step_case {
+                "step metrics"
+            } else {
+                "regulation settling times"
+            },
+            bytes / 1_000_000,
+            TRACE_BUDGET / 1_000_000
+        );
+    }
     // Step metrics when the run is one step from rest (all references at once at t = 0).
-    let ref_times: Vec<f64> = steps.times().collect();
-    let n_refs = ref_times.len();
-    if n_refs == 1 && nr == p && ref_times[0] <= 0.0 && steps.is_steps() {
+    if let (true, Some(tr)) = (step_case, &tr) {
         let r0 = steps.at(0.0);
         let mut arr = Vec::new();
         let _ = writeln!(
@@ -671,7 +772,7 @@ pub fn run_designed(
         }
         json["step_info"] = Value::Array(arr);
     }
-    if n_refs == 0 {
+    if let (true, Some(tr)) = (regulation_case, &tr) {
         // The regulated states: the model's (η, with kinematics, is not regulated to 0).
         let set: Vec<Value> = (0..sys.n())
             .map(|i| opt(regulation_settling(&tr.t, &tr.x_of(i), band)))
@@ -726,34 +827,6 @@ pub fn run_designed(
     Ok(Output { json, text })
 }
 
-/// Passes the reference through as the control: an open loop of a continuous plant runs
-/// through the sampled-controller simulator with the inputs as "references".
-struct PassThrough {
-    p: usize,
-    m: usize,
-}
-
-impl tiller_core::Controller<f64> for PassThrough {
-    fn n_measurements(&self) -> usize {
-        self.p
-    }
-    fn n_references(&self) -> usize {
-        self.m
-    }
-    fn n_controls(&self) -> usize {
-        self.m
-    }
-    fn step(&mut self, _y: &[f64], r: &[f64], u: &mut [f64]) {
-        u.copy_from_slice(r);
-    }
-    fn reset(&mut self) {}
-    // u(k) does not read y(k): a plant with direct feedthrough has no algebraic loop.
-    fn control_ahead(&self, r: &[f64], u: &mut [f64]) -> bool {
-        u.copy_from_slice(r);
-        true
-    }
-}
-
 /// A file without `[design]`: the model's response to `inputs` (MATLAB's `lsim`). A
 /// continuous model is sampled at `[simulation] ts` by ZOH, exact for inputs held between
 /// samples; a nonlinear plant (`nonlinear = true`) is integrated with the inputs held.
@@ -782,12 +855,12 @@ fn run_open_loop(
     let sys = spec
         .model
         .to_ss()
-        .map_err(|e| CliError::model(&doc.file, "model", e))?;
+        .map_err(|e| CliError::at(&doc.file, "model", e))?;
     let given_ts = t.number("ts")?;
-    if let Some(v) = given_ts {
-        if v.is_nan() || v <= 0.0 {
-            return Err(t.err("ts", format!("must be positive, got {v}")));
-        }
+    if let Some(v) = given_ts
+        && (v.is_nan() || v <= 0.0)
+    {
+        return Err(t.err("ts", format!("must be positive, got {v}")));
     }
     // The nonlinear plant is continuous whatever `discretize` says; its outputs are sampled
     // at `ts`, or at the discretised model's Ts.
@@ -801,7 +874,7 @@ fn run_open_loop(
         (Some(tm), v) => (sys, v.unwrap_or(tm)),
         (None, Some(v)) => (
             tiller::discretize::c2d(&sys, v, tiller::discretize::Method::Zoh)
-                .map_err(|e| CliError::model(&doc.file, "model", e))?,
+                .map_err(|e| CliError::at(&doc.file, "model", e))?,
             v,
         ),
         (None, None) => {
@@ -846,20 +919,22 @@ fn run_open_loop(
             };
             tr.dims.3 = m;
             let mut pass = PassThrough { p, m };
-            let r = match nonlinear {
-                None => tiller::sim::simulate(&sys, &mut pass, &sc, &mut tr),
-                Some(plant) => {
-                    let how = tiller::sim::ode::Integrator::Rk4 { substeps: 10 };
-                    tiller::sim::simulate_continuous(plant, &mut pass, &sc, ts, how, &mut tr)
-                }
+            let plant = match nonlinear {
+                None => Plant::from(&sys),
+                Some(nl) => Plant::Nonlinear {
+                    ode: nl,
+                    ts,
+                    integrator: tiller::sim::ode::Integrator::Rk4 { substeps: 10 },
+                },
             };
+            let r = simulate(&plant, &mut pass, &sc, &mut tr);
             // The "references" were the inputs, which the trace also holds as u.
             tr.r.clear();
             tr.dims.3 = 0;
             r
         }
     }
-    .map_err(|e| CliError::model(&doc.file, "simulation", e))?;
+    .map_err(|e| CliError::at(&doc.file, "simulation", e))?;
     if let Some(pp) = csv_path {
         csv(pp, &tr).map_err(|e| CliError::usage(format!("--csv {}: {e}", pp.display())))?;
     }

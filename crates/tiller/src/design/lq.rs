@@ -30,7 +30,7 @@ impl From<riccati::Solution> for Lq {
 
 impl Lq {
     /// The regulator as a tiller-core runtime with run-time sizes (the host simulator).
-    pub fn runtime_buf(&self) -> tiller_core::StateFeedbackBuf<f64, Vec<f64>> {
+    pub fn runtime(&self) -> tiller_core::StateFeedbackBuf<f64, Vec<f64>> {
         tiller_core::StateFeedbackBuf::new(
             self.k.ncols(),
             self.k.nrows(),
@@ -41,7 +41,7 @@ impl Lq {
 
     /// The regulator as a fixed-size tiller-core runtime (u = −K x); `None` when
     /// the gain does not have `M` rows and `N` columns.
-    pub fn runtime<const N: usize, const M: usize>(
+    pub fn runtime_fixed<const N: usize, const M: usize>(
         &self,
     ) -> Option<tiller_core::StateFeedback<f64, N, M>> {
         if self.k.nrows() != M || self.k.ncols() != N {

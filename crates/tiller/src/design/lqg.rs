@@ -6,7 +6,7 @@
 //! K = dlqr(A_a, B_a, Q_lq, R_lq), K_y = the first p columns of K,
 //! L = the predictor gain of the dual DARE (A_aᵀ, C_aᵀ, Q_kf, R_kf) (= dlqr(A_aᵀ, C_aᵀ, Q_kf, R_kf)ᵀ).
 
-use super::{cols, dlqr, row_major, Kalman};
+use super::{Kalman, cols, dlqr, row_major};
 use crate::c64;
 use crate::error::RiccatiError;
 use crate::linalg::{self, block2};

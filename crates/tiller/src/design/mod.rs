@@ -5,12 +5,14 @@
 mod kalman;
 mod lq;
 mod lqg;
+mod runtime;
 mod tracking;
 
-pub use kalman::{dlqe, lqe, Kalman};
-pub use lq::{dlqr, dlqr_with, lqr, lqr_with, Lq};
-pub use lqg::{lqg_velocity, LqgDesign};
-pub use tracking::{dlqt_i, lqi, Dlqti, Lqi};
+pub use kalman::{Kalman, dlqe, lqe};
+pub use lq::{Lq, dlqr, dlqr_with, lqr, lqr_with};
+pub use lqg::{LqgDesign, lqg_velocity};
+pub use runtime::Runtime;
+pub use tracking::{Dlqti, Lqi, dlqt_i, lqi};
 
 use crate::error::RiccatiError;
 use faer::{Mat, MatRef};

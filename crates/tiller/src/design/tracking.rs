@@ -126,13 +126,13 @@ impl Lqi {
             (Some(ts), Some(h)) => {
                 return Err(RiccatiError::Unsupported(format!(
                     "the design is discrete with Ts = {ts}; the runtime cannot run it at h = {h}"
-                )))
+                )));
             }
             (None, Some(h)) if h > 0.0 && h.is_finite() => h,
             (None, _) => {
                 return Err(RiccatiError::Unsupported(
                     "a continuous LQI design needs the controller's sample time h > 0".into(),
-                ))
+                ));
             }
         };
         let len = tiller_core::Lqi::<f64, Vec<f64>>::storage_len(n, m, p);

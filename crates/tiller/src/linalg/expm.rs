@@ -9,7 +9,7 @@
 //! forming it: every polynomial in that matrix is [[p(A), q(A)B], [0, p(0) I]], so only
 //! n×n products and one n×m product are needed.
 
-use super::{gemm, norm1, LuInPlace};
+use super::{LuInPlace, gemm, norm1};
 use crate::error::{ModelError, Result};
 use faer::{Accum, Mat, MatMut, MatRef};
 

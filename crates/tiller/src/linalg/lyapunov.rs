@@ -4,7 +4,7 @@
 //! transformed equation is solved column by column with triangular solves, and the result
 //! is transformed back (its imaginary part is roundoff for real data and is dropped).
 
-use super::{schur, Schur};
+use super::{Schur, schur};
 use crate::c64;
 use crate::error::{ModelError, Result};
 use faer::{Mat, MatRef};

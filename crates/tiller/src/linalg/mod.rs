@@ -10,14 +10,14 @@ pub(crate) mod small;
 pub use expm::{expm, expm_zoh};
 pub use logm::{logm, sqrtm};
 pub use lyapunov::{dlyap, lyap, sylvester};
-pub use schur::{reorder, schur, schur_c, Schur};
+pub use schur::{Schur, reorder, schur, schur_c};
 
 use crate::error::{ModelError, Result};
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::lu::partial_pivoting::{factor as lu_factor, solve as lu_solve};
 use faer::linalg::solvers::Solve;
 use faer::reborrow::ReborrowMut;
-use faer::{c64, Accum, Mat, MatMut, MatRef, Par};
+use faer::{Accum, Mat, MatMut, MatRef, Par, c64};
 
 /// Below this size plain loops beat the general product kernel's dispatch overhead.
 const SMALL_GEMM: usize = 12;
@@ -81,11 +81,7 @@ impl LuInPlace {
         let pmin = (0..n)
             .map(|i| a[(i, i)].abs())
             .fold(f64::INFINITY, f64::min);
-        if n == 0 {
-            1.0
-        } else {
-            pmin / anorm
-        }
+        if n == 0 { 1.0 } else { pmin / anorm }
     }
 
     /// Overwrites `rhs` with lu⁻¹ rhs, `lu` being the matrix last passed to `factor`.

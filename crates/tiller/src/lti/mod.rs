@@ -11,10 +11,10 @@ mod poly;
 mod statespace;
 mod tf;
 
-pub use convert::{minreal, ss2tf, tf2ss, tfm2ss, MINREAL_TOL};
-pub use interconnect::{append, feedback, parallel, series, FeedbackSign};
+pub use convert::{MINREAL_TOL, minreal, ss2tf, tf2ss, tfm2ss};
+pub use interconnect::{FeedbackSign, append, feedback, parallel, series};
 pub use poly::Poly;
-pub use statespace::{fmt_complex, StateSpace};
+pub use statespace::{StateSpace, fmt_complex};
 pub use tf::{Tf, TfMatrix};
 
 use crate::error::{ModelError, Result};

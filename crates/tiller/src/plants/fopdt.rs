@@ -2,7 +2,7 @@
 //! reaction-curve tuning (Ziegler–Nichols, Cohen–Coon) and of the bench PID case study.
 
 use crate::error::{ModelError, Result};
-use crate::lti::{tf2ss, Domain, StateSpace, Tf};
+use crate::lti::{Domain, StateSpace, Tf, tf2ss};
 use faer::Mat;
 
 /// K e^(−L s) / (τ s + 1): gain `k`, time constant `tau` > 0, dead time `l` ≥ 0 (seconds).
@@ -76,7 +76,7 @@ impl Fopdt {
     /// let tr = tiller::sim::step_response(&g, 0, 5)?;
     /// assert_eq!(&tr.y[..3], &[0.0, 0.0, 0.0]);
     /// assert!((tr.y[3] - (1.0 - (-0.1f64).exp())).abs() < 1e-15);
-    /// # Ok::<(), tiller::ModelError>(())
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
     /// ```
     pub fn sampled(&self, ts: f64) -> Result<StateSpace> {
         if !(ts.is_finite() && ts > 0.0) {
@@ -201,14 +201,18 @@ mod tests {
 
     #[test]
     fn bad_parameters_are_refused() {
-        assert!(Fopdt::new(1.0, 0.0, 0.1)
-            .unwrap_err()
-            .to_string()
-            .contains("time constant"));
-        assert!(Fopdt::new(1.0, 1.0, -0.1)
-            .unwrap_err()
-            .to_string()
-            .contains("dead time"));
+        assert!(
+            Fopdt::new(1.0, 0.0, 0.1)
+                .unwrap_err()
+                .to_string()
+                .contains("time constant")
+        );
+        assert!(
+            Fopdt::new(1.0, 1.0, -0.1)
+                .unwrap_err()
+                .to_string()
+                .contains("dead time")
+        );
         assert!(Fopdt::new(f64::NAN, 1.0, 0.1).is_err());
         let f = Fopdt::new(1.0, 1.0, 0.1).unwrap();
         assert!(f.pade(0).is_err() && f.pade(11).is_err());

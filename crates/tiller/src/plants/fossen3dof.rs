@@ -234,11 +234,7 @@ impl Fossen3DofNonlinear {
 
 impl crate::sim::ode::Plant for Fossen3DofNonlinear {
     fn n(&self) -> usize {
-        if self.kinematics {
-            6
-        } else {
-            3
-        }
+        if self.kinematics { 6 } else { 3 }
     }
     fn m(&self) -> usize {
         3

@@ -7,4 +7,4 @@ mod helicopter;
 pub use fopdt::Fopdt;
 
 pub use fossen3dof::{Fossen3Dof, Fossen3DofNonlinear};
-pub use helicopter::{helicopter, Helicopter};
+pub use helicopter::{Helicopter, helicopter};

@@ -10,7 +10,7 @@
 use super::Result;
 use crate::c64;
 use crate::error::RiccatiError;
-use crate::linalg::{self, reorder, schur, Lu};
+use crate::linalg::{self, Lu, reorder, schur};
 use crate::lti::fmt_complex;
 use faer::linalg::solvers::Solve;
 use faer::{Mat, MatRef};

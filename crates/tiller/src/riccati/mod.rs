@@ -24,13 +24,13 @@ mod laub;
 mod sda;
 mod small;
 
-pub use laub::{laub_care_steps, laub_dare_steps, LaubSteps};
+pub use laub::{LaubSteps, laub_care_steps, laub_dare_steps};
 
 use crate::analysis::uncontrollable_unstable_mode;
 use crate::c64;
 use crate::error::RiccatiError;
-use crate::linalg::{self, norm_fro, Lu};
-use crate::lti::{fmt_complex, Domain};
+use crate::linalg::{self, Lu, norm_fro};
+use crate::lti::{Domain, fmt_complex};
 use faer::linalg::solvers::Solve;
 use faer::{Mat, MatRef};
 

@@ -12,7 +12,7 @@
 
 use super::Result;
 use crate::error::RiccatiError;
-use crate::linalg::{gemm as matmul, norm1, LuInPlace};
+use crate::linalg::{LuInPlace, gemm as matmul, norm1};
 use faer::{Accum, Mat, MatMut};
 
 /// Iteration cap: 2^60 squarings reach |λ|^(2^60) ≈ 0 for any |λ| < 1 − 1e-16.

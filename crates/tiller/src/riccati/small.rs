@@ -7,9 +7,9 @@
 //! stabilisable, not detectable, boundary eigenvalues), so both paths report errors
 //! identically.
 
-use super::{Method, Report, Solution, MAX_NEWTON, MAX_REL_RESIDUAL, NEWTON_FROM};
+use super::{MAX_NEWTON, MAX_REL_RESIDUAL, Method, NEWTON_FROM, Report, Solution};
 use crate::c64;
-use crate::linalg::small::{eigenvalues, Small, SmallLu, CAP};
+use crate::linalg::small::{CAP, Small, SmallLu, eigenvalues};
 use faer::MatRef;
 
 /// Iteration cap of the doubling (as the general path).
@@ -104,11 +104,7 @@ fn rcond<const C: usize>(m: &Small<C>) -> f64 {
     let lu = SmallLu::new(m);
     let inv = lu.solve(&Small::<C>::eye(m.r));
     let v = 1.0 / (m.norm1() * inv.norm1());
-    if v.is_finite() {
-        v
-    } else {
-        0.0
-    }
+    if v.is_finite() { v } else { 0.0 }
 }
 
 /// The robust DARE on validated, symmetric Q and R (R positive definite), S = 0, E = I;

@@ -3,9 +3,9 @@
 //! tolerance is 5e-4 absolute unless a test says otherwise.
 
 use tiller::analysis::{ctrb_rank, obsv_rank};
-use tiller::discretize::{c2d, c2d_tf, d2c, d2c_tf, Method};
+use tiller::discretize::{Method, c2d, c2d_tf, d2c, d2c_tf};
 use tiller::linalg::from_rows;
-use tiller::lti::{ss2tf, tf2ss, Domain, StateSpace, Tf};
+use tiller::lti::{Domain, StateSpace, Tf, ss2tf, tf2ss};
 use tiller::plants::Fossen3Dof;
 use tiller::{Mat, MatRef};
 

@@ -3,12 +3,12 @@
 //! both), unless stated.
 
 use tiller::design::{dlqr, dlqt_i, lqg_velocity};
-use tiller::discretize::{c2d, Method};
+use tiller::discretize::{Method, c2d};
 use tiller::linalg::diag;
 use tiller::lti::StateSpace;
-use tiller::metrics::{mean_square, regulation_settling, step_info, variance, StepInfoOptions};
-use tiller::plants::{helicopter, Fossen3Dof};
-use tiller::sim::{closed_loop, Feedback, Profile};
+use tiller::metrics::{StepInfoOptions, mean_square, regulation_settling, step_info, variance};
+use tiller::plants::{Fossen3Dof, helicopter};
+use tiller::sim::{Feedback, Profile, closed_loop};
 
 fn usv(xg: f64) -> StateSpace {
     c2d(
@@ -99,7 +99,7 @@ fn usv_dlqr_regulation_both_models() {
         let sys = usv(xg);
         let one = diag(&[1.0; 3]);
         let lq = dlqr(sys.a(), sys.b(), one.as_ref(), one.as_ref()).unwrap();
-        let mut rt = lq.runtime::<3, 3>().unwrap();
+        let mut rt = lq.runtime_fixed::<3, 3>().unwrap();
         let tr = closed_loop(
             &sys,
             &mut rt,

@@ -2,12 +2,12 @@
 //! one (`simulate`, `Lqg`): the same runs, with noise, limits, disturbances, a direct
 //! feedthrough, state feedback and divergence.
 
-use tiller::design::{dlqr, lqg_velocity, LqgDesign};
+use tiller::design::{LqgDesign, dlqr, lqg_velocity};
 use tiller::linalg::diag;
 use tiller::lti::{Domain, StateSpace};
 use tiller::plants::helicopter;
 use tiller::sim::{
-    simulate, simulate_fixed, Feedback, Limits, Noise, Outcome, Profile, Scenario, Trace,
+    Feedback, Limits, Noise, Outcome, Profile, Scenario, Trace, simulate, simulate_fixed,
 };
 
 fn heli_design(model: &StateSpace) -> LqgDesign {
@@ -125,8 +125,9 @@ fn a_direct_feedthrough_and_state_feedback_run_fixed_too() {
         Trace::with_capacity(dims, 500),
         Trace::with_capacity(dims, 500),
     );
-    simulate(m, &mut lq.runtime::<4, 2>().unwrap(), &reg, &mut a).unwrap();
-    simulate_fixed::<4, 2, 2, _, _>(m, &mut lq.runtime::<4, 2>().unwrap(), &reg, &mut b).unwrap();
+    simulate(m, &mut lq.runtime_fixed::<4, 2>().unwrap(), &reg, &mut a).unwrap();
+    simulate_fixed::<4, 2, 2, _, _>(m, &mut lq.runtime_fixed::<4, 2>().unwrap(), &reg, &mut b)
+        .unwrap();
     assert_eq!(a, b);
     assert!(a.x[4 * 499].abs() < 1e-6);
     // All four states as the leading four: the same run; more states than the plant's is
@@ -136,11 +137,11 @@ fn a_direct_feedthrough_and_state_feedback_run_fixed_too() {
         ..reg.clone()
     };
     let mut c = Trace::with_capacity(dims, 500);
-    simulate(m, &mut lq.runtime::<4, 2>().unwrap(), &lead, &mut c).unwrap();
+    simulate(m, &mut lq.runtime_fixed::<4, 2>().unwrap(), &lead, &mut c).unwrap();
     assert_eq!(a, c);
     let err = simulate(
         m,
-        &mut lq.runtime::<4, 2>().unwrap(),
+        &mut lq.runtime_fixed::<4, 2>().unwrap(),
         &Scenario {
             feedback: Feedback::LeadingStates(5),
             ..reg

@@ -2,12 +2,12 @@
 //! against closed forms.
 
 use tiller::analysis::{ctrb_rank, is_detectable, is_stabilizable, obsv_rank};
-use tiller::discretize::{c2d, c2d_tf, d2c, pade, Method};
+use tiller::discretize::{Method, c2d, c2d_tf, d2c, pade};
 use tiller::linalg::{diag, from_rows};
 use tiller::lti::{
-    append, feedback, minreal, parallel, series, ss2tf, tf2ss, Domain, FeedbackSign, StateSpace, Tf,
+    Domain, FeedbackSign, StateSpace, Tf, append, feedback, minreal, parallel, series, ss2tf, tf2ss,
 };
-use tiller::{c64, ModelError};
+use tiller::{ModelError, c64};
 
 fn tf(num: &[f64], den: &[f64]) -> Tf {
     Tf::new(num, den, Domain::Continuous).unwrap()
@@ -84,14 +84,16 @@ fn tustin_is_the_bilinear_substitution_with_prewarp() {
     let s = (z - 1.0) / (z + 1.0) * (2.0 / t);
     assert!(close(gd0.eval(z).unwrap(), g.eval(s).unwrap(), 1e-12));
     // An out-of-range prewarp is refused.
-    assert!(c2d_tf(
-        &g,
-        t,
-        Method::Tustin {
-            prewarp: Some(100.0)
-        }
-    )
-    .is_err());
+    assert!(
+        c2d_tf(
+            &g,
+            t,
+            Method::Tustin {
+                prewarp: Some(100.0)
+            }
+        )
+        .is_err()
+    );
 }
 
 #[test]
@@ -340,14 +342,16 @@ fn construction_errors_name_the_matrix() {
     )
     .unwrap_err();
     assert_eq!(e.to_string(), "A[0][0] is not finite (NaN)");
-    assert!(StateSpace::new(
-        ok.clone(),
-        ok.clone(),
-        ok.clone(),
-        ok.clone(),
-        Domain::Discrete(0.0)
-    )
-    .is_err());
+    assert!(
+        StateSpace::new(
+            ok.clone(),
+            ok.clone(),
+            ok.clone(),
+            ok.clone(),
+            Domain::Discrete(0.0)
+        )
+        .is_err()
+    );
     assert!(Tf::new(&[1.0], &[0.0, 1.0], Domain::Continuous).is_err());
     let e = siso(&[1.0], &[1.0, 0.0]).dcgain().unwrap_err();
     assert!(e.to_string().contains("pole at s = 0"), "{e}");

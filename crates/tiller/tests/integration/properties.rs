@@ -2,11 +2,11 @@
 //! Random models come from tiller's seeded generator, so a failing seed reproduces.
 
 use proptest::prelude::*;
-use tiller::discretize::{c2d, d2c, Method};
+use tiller::discretize::{Method, c2d, d2c};
 use tiller::linalg::{self, expm, norm_max};
-use tiller::lti::{ss2tf, tfm2ss, Domain, StateSpace};
+use tiller::lti::{Domain, StateSpace, ss2tf, tfm2ss};
 use tiller::rng::Rng;
-use tiller::{c64, Mat};
+use tiller::{Mat, c64};
 
 /// A random stable continuous model with eigenvalue real parts in about [-3, -0.1] and
 /// imaginary parts small enough that e^{λT} stays on the principal branch for T ≤ 0.5.

@@ -1,9 +1,9 @@
 //! The nonlinear CyberShip I model and the ODE integrators.
 
-use tiller::discretize::{c2d, Method};
+use tiller::discretize::{Method, c2d};
 use tiller::plants::Fossen3Dof;
-use tiller::sim::ode::{advance, Integrator, Plant, Workspace};
-use tiller::sim::{simulate, simulate_continuous, Feedback, Limits, Profile, Scenario, Trace};
+use tiller::sim::ode::{Integrator, Plant, Workspace, advance};
+use tiller::sim::{Feedback, Limits, Plant as SimPlant, Profile, Scenario, Trace, simulate};
 use tiller_core::Controller;
 
 /// Piecewise-constant open-loop forces: (from t, τ) pairs, sampled like a controller.
@@ -65,7 +65,17 @@ fn open_loop(plant: &dyn Plant, scale: f64, how: Integrator, secs: f64) -> Trace
         disturbances: Profile::none(),
     };
     let mut tr = Trace::with_capacity((n, 3, 3, 0), steps);
-    let out = simulate_continuous(plant, &mut manoeuvre(scale, 3), &sc, 0.1, how, &mut tr).unwrap();
+    let out = simulate(
+        SimPlant::Nonlinear {
+            ode: plant,
+            ts: 0.1,
+            integrator: how,
+        },
+        &mut manoeuvre(scale, 3),
+        &sc,
+        &mut tr,
+    )
+    .unwrap();
     assert_eq!(out.diverged_at, None);
     tr
 }
@@ -221,11 +231,12 @@ fn kinematics_integrate_the_heading_and_position() {
         (x[2] - 0.2).abs() < 1e-12 && (x[5] - 1.0).abs() < 1e-10,
         "{x:?}"
     );
-    assert!(ship
-        .nonlinear(false)
-        .unwrap()
-        .with_quadratic_damping([1.0, 0.0, 0.0])
-        .is_err());
+    assert!(
+        ship.nonlinear(false)
+            .unwrap()
+            .with_quadratic_damping([1.0, 0.0, 0.0])
+            .is_err()
+    );
 }
 
 #[test]
@@ -241,15 +252,45 @@ fn continuous_loop_checks_sizes() {
         disturbances: Profile::none(),
     };
     let mut tr = Trace::with_capacity((3, 3, 3, 0), 10);
-    let e = simulate_continuous(&nl, &mut manoeuvre(1.0, 3), &sc, 0.1, RK4, &mut tr).unwrap_err();
+    let e = simulate(
+        SimPlant::Nonlinear {
+            ode: &nl,
+            ts: 0.1,
+            integrator: RK4,
+        },
+        &mut manoeuvre(1.0, 3),
+        &sc,
+        &mut tr,
+    )
+    .unwrap_err();
     assert!(e.to_string().contains("initial state has 2 entries"), "{e}");
     let sc = Scenario {
         x0: vec![0.0; 3],
         ..sc
     };
-    let e = simulate_continuous(&nl, &mut manoeuvre(1.0, 3), &sc, -0.1, RK4, &mut tr).unwrap_err();
+    let e = simulate(
+        SimPlant::Nonlinear {
+            ode: &nl,
+            ts: -0.1,
+            integrator: RK4,
+        },
+        &mut manoeuvre(1.0, 3),
+        &sc,
+        &mut tr,
+    )
+    .unwrap_err();
     assert!(e.to_string().contains("sample time"), "{e}");
-    let e = simulate_continuous(&nl, &mut manoeuvre(1.0, 5), &sc, 0.1, RK4, &mut tr).unwrap_err();
+    let e = simulate(
+        SimPlant::Nonlinear {
+            ode: &nl,
+            ts: 0.1,
+            integrator: RK4,
+        },
+        &mut manoeuvre(1.0, 5),
+        &sc,
+        &mut tr,
+    )
+    .unwrap_err();
     assert!(e.to_string().contains("reads 5 measurements"), "{e}");
 }
 
@@ -300,26 +341,30 @@ fn noise_at_the_samples_matches_the_discrete_loop() {
         disturbances: Profile::none(),
     };
     let mut a = Trace::with_capacity((3, 3, 3, 0), 400);
-    simulate(&disc, &mut k.runtime::<3, 3>().unwrap(), &sc, &mut a).unwrap();
+    simulate(&disc, &mut k.runtime_fixed::<3, 3>().unwrap(), &sc, &mut a).unwrap();
     let ode = LinearOde(lin);
     let mut b = Trace::with_capacity((3, 3, 3, 0), 400);
     let how = Integrator::Rk4 { substeps: 20 };
-    simulate_continuous(
-        &ode,
-        &mut k.runtime::<3, 3>().unwrap(),
+    simulate(
+        SimPlant::Nonlinear {
+            ode: &ode,
+            ts: 0.1,
+            integrator: how,
+        },
+        &mut k.runtime_fixed::<3, 3>().unwrap(),
         &sc,
-        0.1,
-        how,
         &mut b,
     )
     .unwrap();
     let mut c = Trace::with_capacity((3, 3, 3, 0), 400);
-    simulate_continuous(
-        &ode,
-        &mut k.runtime::<3, 3>().unwrap(),
+    simulate(
+        SimPlant::Nonlinear {
+            ode: &ode,
+            ts: 0.1,
+            integrator: how,
+        },
+        &mut k.runtime_fixed::<3, 3>().unwrap(),
         &sc,
-        0.1,
-        how,
         &mut c,
     )
     .unwrap();

@@ -4,7 +4,7 @@
 use tiller::design::dlqr;
 use tiller::linalg::diag;
 use tiller::lti::{Domain, StateSpace};
-use tiller::sim::{simulate, Feedback, Limits, Profile, Scenario, Trace};
+use tiller::sim::{Feedback, Limits, Profile, Scenario, Trace, simulate};
 use tiller_core::Controller;
 
 /// Echoes the reference as the control (to read back what the loop handed it).
@@ -103,7 +103,7 @@ fn csv_samples_are_held_until_the_next() {
 
 #[test]
 fn bad_profiles_are_refused_with_the_place() {
-    let err = |r: Result<Profile, tiller::ModelError>| r.unwrap_err().to_string();
+    let err = |r: Result<Profile, tiller::SimError>| r.unwrap_err().to_string();
     assert!(
         err(Profile::steps(vec![(1.0, vec![0.0]), (1.0, vec![1.0])], 1))
             .contains("entry 1 is at t = 1, not after entry 0")
@@ -115,8 +115,10 @@ fn bad_profiles_are_refused_with_the_place() {
     assert!(err(Profile::from_csv("t,a,b\n0,1,2\n", 1)).contains("2 value columns"));
     assert!(err(Profile::from_csv("t,a\n0,1,2\n", 1)).contains("line 2: 3 cells"));
     assert!(err(Profile::from_csv("t,a\n", 1)).contains("no samples"));
-    assert!(err(Profile::from_csv("t,a\n1,0\n0.5,1\n", 1))
-        .contains("line 3: t = 0.5 does not follow 1: times must strictly increase"));
+    assert!(
+        err(Profile::from_csv("t,a\n1,0\n0.5,1\n", 1))
+            .contains("line 3: t = 0.5 does not follow 1: times must strictly increase")
+    );
 }
 
 #[test]
@@ -132,7 +134,7 @@ fn a_regulator_ignores_an_empty_profile() {
     let one = diag(&[1.0]);
     let mut k = dlqr(plant.a(), plant.b(), one.as_ref(), one.as_ref())
         .unwrap()
-        .runtime::<1, 1>()
+        .runtime_fixed::<1, 1>()
         .unwrap();
     let tr = tiller::sim::closed_loop(
         &plant,
@@ -182,10 +184,12 @@ fn impulse_gives_the_markov_parameters_and_step_their_sums() {
         assert_eq!(imp.t[3], 1.5);
         assert_eq!(imp.dims.3, 0);
     }
-    assert!(tiller::sim::step_response(&g, 2, 5)
-        .unwrap_err()
-        .to_string()
-        .contains("input 2 does not exist"));
+    assert!(
+        tiller::sim::step_response(&g, 2, 5)
+            .unwrap_err()
+            .to_string()
+            .contains("input 2 does not exist")
+    );
 }
 
 #[test]
@@ -217,14 +221,18 @@ fn initial_and_lsim_follow_the_state_equations() {
         Domain::Continuous,
     )
     .unwrap();
-    assert!(tiller::sim::lsim(&cont, &Profile::none(), &[0.0], 3)
-        .unwrap_err()
-        .to_string()
-        .contains("discrete"));
-    assert!(tiller::sim::lsim(&g, &Profile::none(), &[0.0], 3)
-        .unwrap_err()
-        .to_string()
-        .contains("initial state has 1"));
+    assert!(
+        tiller::sim::lsim(&cont, &Profile::none(), &[0.0], 3)
+            .unwrap_err()
+            .to_string()
+            .contains("discrete")
+    );
+    assert!(
+        tiller::sim::lsim(&g, &Profile::none(), &[0.0], 3)
+            .unwrap_err()
+            .to_string()
+            .contains("initial state has 1")
+    );
 }
 
 /// A stable plant with direct feedthrough: y = C x + D u, D ≠ 0.
@@ -271,7 +279,7 @@ fn loops_around_a_biproper_plant() {
     let one = diag(&[1.0, 1.0]);
     let mut k = dlqr(g.a(), g.b(), one.as_ref(), r.as_ref())
         .unwrap()
-        .runtime::<2, 1>()
+        .runtime_fixed::<2, 1>()
         .unwrap();
     let tr = tiller::sim::closed_loop(
         &g,

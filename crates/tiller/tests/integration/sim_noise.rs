@@ -6,7 +6,7 @@ use tiller::lti::{Domain, StateSpace};
 use tiller::metrics::{Indices, RunningIndices};
 use tiller::plants::helicopter;
 use tiller::sim::{
-    closed_loop, monte_carlo, simulate, Feedback, Limits, Noise, Profile, Scenario, Trace,
+    Feedback, Limits, Noise, Profile, Scenario, Trace, closed_loop, monte_carlo, seeds, simulate,
 };
 use tiller_core::Controller;
 
@@ -45,12 +45,16 @@ fn heli_noise(seed: u64) -> Noise {
     Noise::new(h.gamma.clone(), &diag(&h.w_var), &diag(&h.v_var), seed).unwrap()
 }
 
-fn heli_controller() -> Box<dyn Controller<f64>> {
+fn heli_runtime() -> tiller_core::Lqg<f64, Vec<f64>> {
     let h = helicopter();
     let q = diag(&[1.0, 1.0, 500.0, 500.0, 500.0, 500.0]);
     let r = diag(&[1.0, 1.0]);
     let d = lqg_velocity(&h.model, q.as_ref(), r.as_ref(), None, r.as_ref()).unwrap();
-    Box::new(d.runtime())
+    d.runtime()
+}
+
+fn heli_controller() -> Box<dyn Controller<f64>> {
+    Box::new(heli_runtime())
 }
 
 fn rel_close(a: &[f64], b: &[f64], tol: f64) {
@@ -242,8 +246,12 @@ fn a_diverging_run_stops_at_the_sample_and_keeps_what_came_before() {
 fn monte_carlo_is_reproducible_and_spreads() {
     let h = helicopter();
     let sc = heli_scenario(Some(heli_noise(100)));
-    let a = monte_carlo(&h.model, &heli_controller, &sc, 12).unwrap();
-    let b = monte_carlo(&h.model, &heli_controller, &sc, 12).unwrap();
+    let a = monte_carlo(&h.model, &heli_runtime(), &sc, &seeds(100, 12), None).unwrap();
+    // A runtime that has already run is reset for each run: the same statistics.
+    let mut used = heli_runtime();
+    let mut tr = Trace::with_capacity((4, 2, 2, 2), sc.n_steps);
+    simulate(&h.model, &mut used, &sc, &mut tr).unwrap();
+    let b = monte_carlo(&h.model, &used, &sc, &seeds(100, 12), None).unwrap();
     assert_eq!(a.seeds, (100..112).collect::<Vec<u64>>());
     assert_eq!(a.runs, b.runs);
     assert_eq!(a.mean, b.mean);
@@ -278,8 +286,16 @@ fn monte_carlo_is_reproducible_and_spreads() {
         let hi = a.runs.iter().map(|r| r.ise[i]).fold(0.0, f64::max);
         assert!(lo <= a.mean.ise[i] && a.mean.ise[i] <= hi);
     }
-    assert!(monte_carlo(&h.model, &heli_controller, &heli_scenario(None), 3).is_err());
-    assert!(monte_carlo(&h.model, &heli_controller, &sc, 0).is_err());
+    let e = monte_carlo(
+        &h.model,
+        &heli_runtime(),
+        &heli_scenario(None),
+        &seeds(1, 3),
+        None,
+    );
+    assert_eq!(e.unwrap_err(), tiller::SimError::NoNoise);
+    let e = monte_carlo(&h.model, &heli_runtime(), &sc, &[], None);
+    assert_eq!(e.unwrap_err(), tiller::SimError::NoRuns);
 }
 
 #[test]
@@ -339,22 +355,28 @@ fn actuator_limits_and_input_disturbances() {
     assert_eq!(a, b);
     // Bad limits and disturbances are refused, naming the problem.
     let bad = |l: Limits| Limits::validate(&l, 2).unwrap_err().to_string();
-    assert!(bad(Limits {
-        min: Some(vec![1.0, 0.0]),
-        max: Some(vec![0.0, 1.0]),
-        rate: None
-    })
-    .contains("min[0] = 1 exceeds max[0] = 0"));
-    assert!(bad(Limits {
-        rate: Some(vec![1.0, -1.0]),
-        ..Limits::none()
-    })
-    .contains("rate[1] = -1 is negative"));
-    assert!(bad(Limits {
-        max: Some(vec![1.0]),
-        ..Limits::none()
-    })
-    .contains("max has 1 entries, the plant has 2 inputs"));
+    assert!(
+        bad(Limits {
+            min: Some(vec![1.0, 0.0]),
+            max: Some(vec![0.0, 1.0]),
+            rate: None
+        })
+        .contains("min[0] = 1 exceeds max[0] = 0")
+    );
+    assert!(
+        bad(Limits {
+            rate: Some(vec![1.0, -1.0]),
+            ..Limits::none()
+        })
+        .contains("rate[1] = -1 is negative")
+    );
+    assert!(
+        bad(Limits {
+            max: Some(vec![1.0]),
+            ..Limits::none()
+        })
+        .contains("max has 1 entries, the plant has 2 inputs")
+    );
     let wrong_d = Scenario {
         disturbances: Profile::steps(vec![(1.0, vec![1.0])], 1).unwrap(),
         ..base

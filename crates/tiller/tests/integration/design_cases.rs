@@ -4,11 +4,11 @@
 //! printed with one decimal.
 
 use tiller::design::{dlqe, dlqr, dlqt_i, lqg_velocity, lqi};
-use tiller::discretize::{c2d, Method as Disc};
+use tiller::discretize::{Method as Disc, c2d};
 use tiller::linalg::{diag, from_rows};
 use tiller::lti::{Domain, StateSpace};
 use tiller::plants::Fossen3Dof;
-use tiller::riccati::{dare_with, laub_dare_steps, Method, Options, Problem};
+use tiller::riccati::{Method, Options, Problem, dare_with, laub_dare_steps};
 use tiller::{Mat, MatRef};
 
 fn m(rows: &[&[f64]]) -> Mat<f64> {
@@ -117,7 +117,7 @@ fn usv_dlqr_both_models() {
         let d = dlqr(sys.a(), sys.b(), i3.as_ref(), i3.as_ref()).unwrap();
         close("dlqr K", d.k.as_ref(), &k, 1e-3, 5e-4);
         // The runtime carries the same gain: u = −K x.
-        let mut rt = d.runtime::<3, 3>().unwrap();
+        let mut rt = d.runtime_fixed::<3, 3>().unwrap();
         let mut u = [0.0; 3];
         tiller_core::Controller::step(&mut rt, &[2.0, 0.5, 1.0], &[], &mut u);
         assert!((u[0] + 0.2435).abs() < 1e-3, "tau_1(0) = {}", u[0]);
@@ -315,11 +315,12 @@ fn helicopter_lqg_design() {
     let bpc = sys.b() * &d.pc;
     let ctrb = tiller::analysis::ctrb(sys.a(), bpc.as_ref()).unwrap();
     assert_eq!(tiller::linalg::rank(ctrb.as_ref(), None).unwrap(), 4);
-    assert!(d
-        .poles_regulator
-        .iter()
-        .chain(&d.poles_estimator)
-        .all(|z| z.norm() < 1.0));
+    assert!(
+        d.poles_regulator
+            .iter()
+            .chain(&d.poles_estimator)
+            .all(|z| z.norm() < 1.0)
+    );
 }
 
 #[test]

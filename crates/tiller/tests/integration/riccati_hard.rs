@@ -4,7 +4,7 @@
 
 use proptest::prelude::*;
 use tiller::linalg::{self, diag, from_rows};
-use tiller::riccati::{care_with, dare_with, Method, Options, Problem};
+use tiller::riccati::{Method, Options, Problem, care_with, dare_with};
 use tiller::rng::Rng;
 use tiller::{Mat, MatRef, RiccatiError};
 
@@ -375,11 +375,7 @@ fn random_problem(seed: u64, n: usize, m: usize, rho: f64) -> Problem {
 /// matrix is not thin (m ≥ n/4, well conditioned in practice), 1e-10 otherwise (a single
 /// input steering many states can make X itself ill conditioned).
 fn residual_bound(n: usize, m: usize) -> f64 {
-    if 4 * m >= n {
-        1e-12
-    } else {
-        1e-10
-    }
+    if 4 * m >= n { 1e-12 } else { 1e-10 }
 }
 
 proptest! {

@@ -1,0 +1,163 @@
+//! Helpers shared by the CLI tests: running the binary, golden files, bad-input checks.
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+pub fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+pub struct Run {
+    pub code: i32,
+    pub stdout: String,
+    pub stderr: String,
+}
+
+pub fn tiller(args: &[&str]) -> Run {
+    let out = Command::new(env!("CARGO_BIN_EXE_tiller"))
+        .args(args)
+        .current_dir(root())
+        .output()
+        .expect("the binary runs");
+    Run {
+        code: out.status.code().unwrap_or(-1),
+        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
+        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
+    }
+}
+
+/// Structural equality with numbers compared to 1e-9 relative (last-digit differences
+/// between platforms are not regressions).
+pub fn same(a: &Value, b: &Value, path: &str) -> Result<(), String> {
+    match (a, b) {
+        (Value::Number(x), Value::Number(y)) => {
+            let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
+            if (x - y).abs() <= 1e-9 * x.abs().max(y.abs()) + 1e-12 {
+                Ok(())
+            } else {
+                Err(format!("{path}: {x} != {y}"))
+            }
+        }
+        (Value::Array(x), Value::Array(y)) => {
+            if x.len() != y.len() {
+                return Err(format!("{path}: length {} != {}", x.len(), y.len()));
+            }
+            x.iter()
+                .zip(y)
+                .enumerate()
+                .try_for_each(|(i, (p, q))| same(p, q, &format!("{path}[{i}]")))
+        }
+        (Value::Object(x), Value::Object(y)) => {
+            let kx: Vec<_> = x.keys().collect();
+            let ky: Vec<_> = y.keys().collect();
+            if kx != ky {
+                return Err(format!("{path}: keys {kx:?} != {ky:?}"));
+            }
+            x.iter()
+                .try_for_each(|(k, v)| same(v, &y[k], &format!("{path}.{k}")))
+        }
+        _ if a == b => Ok(()),
+        _ => Err(format!("{path}: {a} != {b}")),
+    }
+}
+
+pub fn golden(name: &str, args: &[&str]) {
+    let r = tiller(args);
+    assert_eq!(r.code, 0, "{args:?}: {}", r.stderr);
+    assert_eq!(
+        r.stdout.lines().count(),
+        1,
+        "--json prints exactly one line"
+    );
+    let got: Value = serde_json::from_str(&r.stdout).expect("stdout is JSON");
+    let file = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/golden")
+        .join(format!("{name}.json"));
+    if std::env::var_os("UPDATE_GOLDEN").is_some() {
+        std::fs::write(&file, serde_json::to_string_pretty(&got).unwrap() + "\n").unwrap();
+    }
+    let want: Value = serde_json::from_str(
+        &std::fs::read_to_string(&file).unwrap_or_else(|_| panic!("missing {}", file.display())),
+    )
+    .unwrap();
+    if let Err(e) = same(&got, &want, name) {
+        panic!("{name} differs from its golden file: {e}");
+    }
+}
+
+pub fn bad(name: &str, text: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("tiller-cli-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// Runs `analyze` on `text` and checks exit 2 and a one-line message containing `want`.
+pub fn rejects(name: &str, text: &str, want: &str) {
+    fails(name, text, &["analyze"], 2, want);
+}
+
+pub const DATA: &str = "crates/tiller-cli/tests/data";
+
+pub fn data(name: &str) -> String {
+    format!("{DATA}/{name}")
+}
+
+pub fn json_of(args: &[&str]) -> Value {
+    let r = tiller(args);
+    assert_eq!(r.code, 0, "{args:?}: {}", r.stderr);
+    serde_json::from_str(&r.stdout).expect("stdout is JSON")
+}
+
+/// Every entry of `got` (a JSON matrix) within `abs + rel·|want|` of `want`.
+pub fn close(got: &Value, want: &[&[f64]], rel: f64, abs: f64, what: &str) {
+    for (i, row) in want.iter().enumerate() {
+        for (j, &w) in row.iter().enumerate() {
+            let g = got[i][j].as_f64().unwrap_or(f64::NAN);
+            assert!(
+                (g - w).abs() <= abs + rel * w.abs(),
+                "{what}[{i}][{j}] = {g}, want {w}"
+            );
+        }
+    }
+}
+
+/// Runs `args` on a file holding `text`; checks the exit status and a one-line message
+/// naming the file and containing `want`.
+pub fn fails(name: &str, text: &str, args: &[&str], code: i32, want: &str) {
+    let p = bad(name, text);
+    let ps = p.to_str().unwrap();
+    let mut a = args.to_vec();
+    a.insert(1, ps);
+    let r = tiller(&a);
+    assert_eq!(r.code, code, "{name}: exit {} ({})", r.code, r.stderr);
+    assert_eq!(
+        r.stderr.lines().count(),
+        1,
+        "{name}: one line: {:?}",
+        r.stderr
+    );
+    assert!(
+        r.stderr.contains(ps),
+        "{name}: names the file: {}",
+        r.stderr
+    );
+    assert!(
+        r.stderr.contains(want),
+        "{name}: expected {want:?} in {:?}",
+        r.stderr
+    );
+    assert!(
+        r.stdout.is_empty(),
+        "{name}: nothing on stdout: {:?}",
+        r.stdout
+    );
+    // With --json, stdout holds only {"error": ...}.
+    a.push("--json");
+    let j = tiller(&a);
+    assert_eq!(j.code, code);
+    let v: Value = serde_json::from_str(&j.stdout).unwrap();
+    assert!(v["error"].as_str().unwrap().contains(want));
+}

@@ -1,0 +1,357 @@
+//! Golden JSON of every command on the case files, the case values they reproduce, and the tables printed by default.
+
+use crate::common::*;
+use serde_json::Value;
+
+#[test]
+fn golden_analyze() {
+    golden(
+        "analyze_helicopter",
+        &["analyze", "examples/helicopter_lqg.toml", "--json"],
+    );
+    golden(
+        "analyze_usv_full",
+        &["analyze", "examples/usv_full_dlqr.toml", "--json"],
+    );
+    golden(
+        "analyze_bench",
+        &["analyze", "examples/bench_pid.toml", "--json"],
+    );
+}
+
+#[test]
+fn golden_conversions() {
+    golden(
+        "tf_usv_full",
+        &[
+            "tf",
+            "crates/tiller-cli/tests/data/usv_full_continuous.toml",
+            "--json",
+        ],
+    );
+    golden(
+        "c2d_usv_xg0",
+        &["c2d", "examples/usv_xg0_dlqr.toml", "--ts", "0.1", "--json"],
+    );
+    golden(
+        "c2d_bench_tustin",
+        &[
+            "--json",
+            "c2d",
+            "crates/tiller-cli/tests/data/bench_continuous.toml",
+            "--ts",
+            "0.01",
+            "--method",
+            "tustin",
+        ],
+    );
+    golden("d2c_bench", &["d2c", "examples/bench_pid.toml", "--json"]);
+}
+
+#[test]
+fn analyze_reproduces_case_values() {
+    let r = tiller(&["analyze", "examples/helicopter_lqg.toml", "--json"]);
+    let v: Value = serde_json::from_str(&r.stdout).unwrap();
+    // Ks of eq. (13), printed to 4 decimals.
+    let ks = [[4.4654, -2.2757], [0.0324, 1.3932]];
+    for i in 0..2 {
+        for j in 0..2 {
+            let g = v["dcgain"][i][j].as_f64().unwrap();
+            assert!((g - ks[i][j]).abs() < 5e-4, "Ks[{i}][{j}] = {g}");
+        }
+    }
+    assert_eq!(v["ctrb_rank"], 4);
+    assert_eq!(v["obsv_rank"], 4);
+    assert_eq!(v["stable"], true);
+    assert_eq!(v["domain"], "discrete");
+    // The USV file discretises its continuous plant: Ad[2][2] = 0.9504 (eq. 4.21).
+    let u: Value =
+        serde_json::from_str(&tiller(&["analyze", "examples/usv_full_dlqr.toml", "--json"]).stdout)
+            .unwrap();
+    assert_eq!(u["ts"], 0.1);
+    let p = u["poles"].as_array().unwrap();
+    assert!(
+        p.iter()
+            .any(|z| (z[0].as_f64().unwrap() - 0.950231).abs() < 1e-6)
+    );
+}
+
+#[test]
+fn tables_by_default() {
+    let r = tiller(&["analyze", "examples/usv_xg0_dlqr.toml"]);
+    assert_eq!(r.code, 0);
+    assert!(
+        r.stdout
+            .contains("discrete (Ts = 0.1) model, n = 3, m = 3, p = 3"),
+        "{}",
+        r.stdout
+    );
+    assert!(r.stdout.contains("DC gain ="));
+    let t = tiller(&[
+        "tf",
+        "crates/tiller-cli/tests/data/usv_full_continuous.toml",
+    ]);
+    assert!(t.stdout.contains("(2, 2): (0.0286"), "{}", t.stdout);
+}
+
+#[test]
+fn json_files_use_the_same_keys() {
+    let p = bad(
+        "model.json",
+        r#"{"model": {"domain": "discrete", "ts": 0.05, "a": [[0.9, 0.1], [0, 0.8]], "b": [[0], [1]], "c": [[1, 0]]}, "expected": {"ignored": true}}"#,
+    );
+    let r = tiller(&["analyze", p.to_str().unwrap(), "--json"]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let v: Value = serde_json::from_str(&r.stdout).unwrap();
+    assert_eq!(v["n"], 2);
+    assert!((v["dcgain"][0][0].as_f64().unwrap() - 0.1 / (0.1 * 0.2)).abs() < 1e-12);
+    let bad_json = bad(
+        "bad.json",
+        r#"{"model": {"a": [[1, 2], [3]], "b": [[1], [1]]}}"#,
+    );
+    let r = tiller(&["analyze", bad_json.to_str().unwrap()]);
+    assert_eq!(r.code, 2);
+    assert!(r.stderr.contains("model.a[1]: ragged rows"));
+}
+
+#[test]
+fn bench_json_shape() {
+    // Only the shape is tested here: timings are a benchmark's business, not a test's.
+    let r = tiller(&["bench", "--only", "c2d", "--budget", "0", "--json"]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let v: Value = serde_json::from_str(&r.stdout).unwrap();
+    let rows = v["c2d"].as_array().unwrap();
+    assert_eq!(
+        rows.iter()
+            .map(|r| r["n"].as_u64().unwrap())
+            .collect::<Vec<_>>(),
+        vec![4, 64, 256]
+    );
+    for r in rows {
+        for k in ["m", "median_s", "min_s", "reps"] {
+            assert!(r[k].is_number(), "{k}");
+        }
+    }
+    assert_eq!(tiller(&["bench", "--only", "nope"]).code, 2);
+    let v = json_of(&["bench", "--only", "dare", "--budget", "0", "--json"]);
+    let rows = v["dare"].as_array().unwrap();
+    assert_eq!(
+        rows.iter()
+            .map(|r| r["m"].as_u64().unwrap())
+            .collect::<Vec<_>>(),
+        vec![1, 4, 16, 64]
+    );
+    for r in rows {
+        assert!(r["rel_residual"].as_f64().unwrap() < 1e-12);
+    }
+}
+
+#[test]
+fn golden_riccati_and_design() {
+    golden(
+        "dare_usv_xg0",
+        &["dare", &data("dare_usv_xg0.toml"), "--json"],
+    );
+    golden(
+        "dare_cross_descriptor",
+        &["dare", &data("dare_cross_descriptor.toml"), "--json"],
+    );
+    golden(
+        "care_explain",
+        &[
+            "care",
+            &data("care_double_integrator.toml"),
+            "--explain",
+            "--json",
+        ],
+    );
+    golden(
+        "dare_explain_usv",
+        &[
+            "dare",
+            &data("dare_usv_xg0.toml"),
+            "--method",
+            "schur",
+            "--explain",
+            "--json",
+        ],
+    );
+    golden(
+        "design_helicopter_lqg",
+        &["design", "examples/helicopter_lqg.toml", "--json"],
+    );
+    golden(
+        "design_usv_full_dlqr",
+        &["design", "examples/usv_full_dlqr.toml", "--json"],
+    );
+    golden(
+        "design_usv_xg0_dlqt",
+        &["design", "examples/usv_xg0_dlqt.toml", "--json"],
+    );
+    golden(
+        "design_kalman_helicopter",
+        &["design", &data("kalman_helicopter.toml"), "--json"],
+    );
+    golden(
+        "design_lqi_bench",
+        &["design", &data("lqr_lqi_bench.toml"), "--json"],
+    );
+}
+
+#[test]
+fn design_reproduces_case_values() {
+    // Helicopter, eqs. (13), (14), (39), (40), (49): relative 1e-3, absolute 5e-4.
+    let v = json_of(&["design", "examples/helicopter_lqg.toml", "--json"]);
+    close(
+        &v["ks"],
+        &[&[4.4654, -2.2757], &[0.0324, 1.3932]],
+        1e-3,
+        5e-4,
+        "ks",
+    );
+    close(
+        &v["pc"],
+        &[&[0.2213, 0.3615], &[-0.0052, 0.7094]],
+        1e-3,
+        5e-4,
+        "pc",
+    );
+    close(
+        &v["k"],
+        &[
+            &[0.2615, 0.0635, 8.1189, 2.1011, 2.6312, 1.8042],
+            &[0.0158, 0.0384, 0.5066, 0.3577, 0.2093, 0.0599],
+        ],
+        1e-3,
+        5e-4,
+        "k",
+    );
+    close(
+        &v["ky"],
+        &[&[0.2615, 0.0635], &[0.0158, 0.0384]],
+        1e-3,
+        5e-4,
+        "ky",
+    );
+    // L = 1/φ on the output rows (Q_kf = Ca'Ca, R_kf = I make each output a scalar
+    // random walk whose Riccati equation is x² = x + 1).
+    let phi_inv = (5f64.sqrt() - 1.0) / 2.0;
+    close(
+        &v["l"],
+        &[
+            &[phi_inv, 0.0],
+            &[0.0, phi_inv],
+            &[0.0; 2],
+            &[0.0; 2],
+            &[0.0; 2],
+            &[0.0; 2],
+        ],
+        1e-12,
+        1e-12,
+        "l",
+    );
+    assert!(v["residual"].as_f64().unwrap() < 1e-12);
+    // USV full model DLQR (eq. 4.27).
+    let u = json_of(&["design", "examples/usv_full_dlqr.toml", "--json"]);
+    close(
+        &u["p"],
+        &[
+            &[23.8936, 0.0, 0.0],
+            &[0.0, 29.7817, -1.0364],
+            &[0.0, -1.0364, 8.6744],
+        ],
+        1e-3,
+        5e-4,
+        "p",
+    );
+    close(
+        &u["k"],
+        &[
+            &[0.1218, 0.0, 0.0],
+            &[0.0, 0.0820, 0.0051],
+            &[0.0, -0.0238, 0.3994],
+        ],
+        1e-3,
+        5e-4,
+        "k",
+    );
+    // USV x_g = 0 DLQT-I: K of eq. (4.35) and P~ to its printed one decimal.
+    let d = json_of(&["design", "examples/usv_xg0_dlqt.toml", "--json"]);
+    close(
+        &d["k"],
+        &[
+            &[-16.0555, 0.0, 0.0, -0.9590, 0.0, 0.0],
+            &[0.0, -21.3753, 0.0, 0.0, -0.9703, 0.0],
+            &[0.0, 0.0, -5.4695, 0.0, 0.0, -0.8729],
+        ],
+        1e-3,
+        5e-4,
+        "k",
+    );
+    close(
+        &d["p"],
+        &[
+            &[3218.8, 0.0, 0.0, 200.2, 0.0, 0.0],
+            &[0.0, 7826.0, 0.0, 0.0, 365.9, 0.0],
+            &[0.0, 0.0, 128.8, 0.0, 0.0, 23.3],
+        ],
+        1e-3,
+        0.05,
+        "p",
+    );
+    // The Schur and robust methods agree on the case DARE.
+    let s = json_of(&[
+        "dare",
+        &data("dare_usv_xg0.toml"),
+        "--method",
+        "schur",
+        "--json",
+    ]);
+    let r = json_of(&["dare", &data("dare_usv_xg0.toml"), "--json"]);
+    for i in 0..3 {
+        for j in 0..3 {
+            let (a, b) = (
+                s["x"][i][j].as_f64().unwrap(),
+                r["x"][i][j].as_f64().unwrap(),
+            );
+            assert!((a - b).abs() <= 1e-10 * 30.0, "x[{i}][{j}]: {a} vs {b}");
+        }
+    }
+    assert_eq!(s["method"], "schur");
+    assert_eq!(r["method"], "robust");
+    // CARE closed form.
+    let c = json_of(&["care", &data("care_double_integrator.toml"), "--json"]);
+    let r3 = 3f64.sqrt();
+    close(&c["x"], &[&[r3, 1.0], &[1.0, r3]], 1e-13, 1e-13, "x");
+    close(&c["k"], &[&[1.0, r3]], 1e-13, 1e-13, "k");
+}
+
+#[test]
+fn design_tables_by_default() {
+    let r = tiller(&["design", "examples/helicopter_lqg.toml"]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    for s in [
+        "lqg design",
+        "Ks (DC gain) =",
+        "Ky (first p columns of K) =",
+        "L (Kalman predictor gain) =",
+    ] {
+        assert!(r.stdout.contains(s), "{s} in {}", r.stdout);
+    }
+    let r = tiller(&[
+        "dare",
+        &data("dare_usv_xg0.toml"),
+        "--method",
+        "schur",
+        "--explain",
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    for s in [
+        "Z (symplectic matrix) =",
+        "ordered, |lambda| < 1 first",
+        "U11",
+        "X = U21 U11^-1 =",
+    ] {
+        assert!(r.stdout.contains(s), "{s} in {}", r.stdout);
+    }
+}

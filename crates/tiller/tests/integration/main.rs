@@ -1,0 +1,13 @@
+//! The integration tests of the `tiller` library, one binary with a module per topic (one
+//! link instead of one per file keeps a clean build of the suite short).
+
+mod cases;
+mod design_cases;
+mod methods;
+mod nonlinear;
+mod profiles;
+mod properties;
+mod riccati_hard;
+mod sim_cases;
+mod sim_fixed;
+mod sim_noise;
