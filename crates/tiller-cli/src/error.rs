@@ -1,7 +1,7 @@
 //! The CLI's error: a one-line message and the exit status it maps to.
 
 use std::fmt;
-use tiller::{ModelError, RiccatiError, SimError};
+use tiller::{DesignError, ModelError, RiccatiError, SimError};
 
 /// Exit status classes: 2 for bad input (files, keys, options), 1 for numerical failure.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -104,5 +104,11 @@ impl LibraryError for RiccatiError {
 impl LibraryError for SimError {
     fn is_input_error(&self) -> bool {
         SimError::is_input_error(self)
+    }
+}
+
+impl LibraryError for DesignError {
+    fn is_input_error(&self) -> bool {
+        DesignError::is_input_error(self)
     }
 }

@@ -9,7 +9,7 @@
 use crate::c64;
 use crate::error::{ModelError, Result};
 use crate::linalg::{self, rank, rank_c};
-use crate::lti::{Domain, StateSpace, damp};
+use crate::lti::{StateSpace, damp};
 use faer::{Mat, MatRef};
 
 /// The controllability matrix [B, AB, …, Aⁿ⁻¹B].
@@ -78,20 +78,23 @@ pub fn is_observable(sys: &StateSpace) -> Result<bool> {
 }
 
 /// Whether an eigenvalue needs checking by PBH: not strictly stable in this domain.
-fn marginal_or_unstable(z: c64, domain: Domain) -> bool {
-    !domain.is_stable_pole(z)
+/// Strictly stable: Re z < 0 in continuous time, |z| < 1 in discrete time (stability
+/// does not depend on the sample time, so no Ts is needed here).
+pub fn is_strictly_stable(z: c64, discrete: bool) -> bool {
+    if discrete { z.norm() < 1.0 } else { z.re < 0.0 }
 }
 
 /// PBH test: rank [λI − A, B] = n for every eigenvalue λ of A that is not strictly
-/// stable. Returns the first eigenvalue that fails, if any.
+/// stable (in discrete time when `discrete`, else in continuous time). Returns the first
+/// eigenvalue that fails, if any.
 pub fn uncontrollable_unstable_mode(
     a: MatRef<f64>,
     b: MatRef<f64>,
-    domain: Domain,
+    discrete: bool,
 ) -> Result<Option<c64>> {
     let n = a.nrows();
     for lam in linalg::eigenvalues(a)? {
-        if !marginal_or_unstable(lam, domain) {
+        if is_strictly_stable(lam, discrete) {
             continue;
         }
         let mut m = Mat::<c64>::zeros(n, n + b.ncols());
@@ -120,15 +123,17 @@ pub fn uncontrollable_unstable_mode(
 
 /// (A, B) is stabilisable: every mode that is not strictly stable is controllable (PBH).
 pub fn is_stabilizable(sys: &StateSpace) -> Result<bool> {
-    Ok(uncontrollable_unstable_mode(sys.a(), sys.b(), sys.domain())?.is_none())
+    Ok(uncontrollable_unstable_mode(sys.a(), sys.b(), sys.domain().is_discrete())?.is_none())
 }
 
 /// (C, A) is detectable: every mode that is not strictly stable is observable (PBH).
 pub fn is_detectable(sys: &StateSpace) -> Result<bool> {
-    Ok(
-        uncontrollable_unstable_mode(sys.a().transpose(), sys.c().transpose(), sys.domain())?
-            .is_none(),
-    )
+    Ok(uncontrollable_unstable_mode(
+        sys.a().transpose(),
+        sys.c().transpose(),
+        sys.domain().is_discrete(),
+    )?
+    .is_none())
 }
 
 /// One pole with its damping ratio and natural frequency (MATLAB's `damp`).

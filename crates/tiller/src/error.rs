@@ -532,3 +532,64 @@ impl SimError {
         }
     }
 }
+
+/// Errors from the designs ([`crate::design`]): a model of the wrong kind for the design, a
+/// runtime asked for at a sample time the design does not have, or an error of the
+/// Riccati equation or model operation underneath.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum DesignError {
+    /// The design needs a discrete (or continuous) model.
+    #[error("{design} is designed on a {needs} model{hint}")]
+    Domain {
+        /// The design.
+        design: &'static str,
+        /// `discrete` or `continuous`.
+        needs: &'static str,
+        /// What to do, starting with its separator (or empty).
+        hint: &'static str,
+    },
+    /// The design needs as many inputs as outputs.
+    #[error("{why} needs as many inputs as outputs; the model has {m} inputs and {p} outputs")]
+    NotSquare {
+        /// What needs it.
+        why: &'static str,
+        /// Inputs.
+        m: usize,
+        /// Outputs.
+        p: usize,
+    },
+    /// A discrete design's runtime asked for at another sample time.
+    #[error("the design is discrete with Ts = {ts}; the runtime cannot run it at h = {h}")]
+    SampleTime {
+        /// The design's sample time.
+        ts: f64,
+        /// The one asked for.
+        h: f64,
+    },
+    /// A continuous design's runtime needs the rate it runs at.
+    #[error("a continuous {design} design needs the controller's sample time h > 0, got {h:?}")]
+    NoSampleTime {
+        /// The design.
+        design: &'static str,
+        /// What was given.
+        h: Option<f64>,
+    },
+    /// An error of the Riccati equation (or its data) underneath.
+    #[error(transparent)]
+    Riccati(#[from] RiccatiError),
+    /// An error of a model operation (a DC gain at a pole, ...).
+    #[error(transparent)]
+    Model(#[from] ModelError),
+}
+
+impl DesignError {
+    /// True for errors caused by the input (a model or weights that do not fit the design);
+    /// false for a problem without a stabilising solution or a numerical failure.
+    pub fn is_input_error(&self) -> bool {
+        match self {
+            DesignError::Riccati(e) => e.is_input_error(),
+            DesignError::Model(e) => e.is_input_error(),
+            _ => true,
+        }
+    }
+}

@@ -1,8 +1,28 @@
 //! # tiller
 //!
-//! The std library of the tiller digital-control toolkit: LTI models ([`lti`]),
-//! discretisation ([`discretize`]) and structural analysis ([`analysis`]), with the
-//! linear algebra faer lacks in [`linalg`].
+//! The std library of the tiller digital-control toolkit, in the order data flows:
+//!
+//! - [`lti`]: models — [`lti::StateSpace`] (validated at construction, domain and names
+//!   carried), [`lti::Tf`], [`lti::TfMatrix`], conversions and interconnections;
+//! - [`discretize`]: `c2d` (ZOH, FOH, Tustin, Euler, backward, matched), `d2c`, Padé;
+//! - [`analysis`]: controllability, observability, PBH tests, damping;
+//! - [`riccati`]: DARE and CARE (robust doubling or Hamiltonian Schur with Newton
+//!   refinement, Laub's ordered Schur), with verification;
+//! - [`design`]: LQR/DLQR, Kalman filters, the velocity-form LQG, DLQT-I, LQI — each
+//!   handing its gains to a tiller-core runtime ([`design::Runtime`]);
+//! - [`plants`]: the case studies' physical plants (CyberShip I linear and nonlinear, the
+//!   helicopter, FOPDT);
+//! - [`signal`]: references and disturbances ([`signal::Profile`]), recorded runs
+//!   ([`signal::Trace`]) and sample sinks ([`signal::Sink`], [`signal::CsvWriter`]);
+//! - [`sim`]: one closed-loop entry [`sim::simulate`] for any [`sim::Plant`], Monte
+//!   Carlo, open loops (`lsim`, step, impulse), ODE integrators;
+//! - [`metrics`]: step metrics (MATLAB's `stepinfo`), regulation settling, indices;
+//! - [`linalg`]: what faer lacks (expm, logm, sqrtm, Lyapunov/Sylvester, ordered Schur);
+//! - [`rng`]: the seeded generator behind every noisy run; [`bench`]: the standard
+//!   workloads of `tiller bench`.
+//!
+//! Errors are one typed enum per layer: [`ModelError`], [`RiccatiError`], [`DesignError`],
+//! [`SimError`].
 //!
 //! ```
 //! use tiller::lti::{Domain, StateSpace};
@@ -34,7 +54,7 @@ pub mod rng;
 pub mod signal;
 pub mod sim;
 
-pub use error::{ModelError, RiccatiError, SimError};
+pub use error::{DesignError, ModelError, RiccatiError, SimError};
 pub use faer::{Mat, MatRef, c64};
 
 // The README's Rust example is compiled and run as a doctest, so it stays true.

@@ -865,7 +865,7 @@ fn run_open_loop(
     // The nonlinear plant is continuous whatever `discretize` says; its outputs are sampled
     // at `ts`, or at the discretised model's Ts.
     let (sys, ts) = match (sys.ts(), given_ts) {
-        (Some(tm), Some(v)) if (v - tm).abs() > 1e-12 * tm && spec.nonlinear.is_none() => {
+        (Some(tm), Some(v)) if !tiller::lti::same_ts(v, tm) && spec.nonlinear.is_none() => {
             return Err(t.err(
                 "ts",
                 format!("the model is discrete with Ts = {tm}; ts = {v} would resample it (drop ts)"),

@@ -3,8 +3,9 @@
 //! `kalman` L and python-control's `dlqe` L) and the **filter** gain M
 //! (x̂(k|k) = x̂(k|k−1) + M (y − C x̂(k|k−1)), MATLAB's M).
 
+use super::Result;
 use crate::c64;
-use crate::riccati::{self, Options, Problem, Report, Result};
+use crate::riccati::{self, Options, Problem, Report};
 use faer::{Mat, MatRef};
 
 /// A steady-state Kalman design.

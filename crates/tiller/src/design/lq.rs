@@ -1,7 +1,8 @@
 //! LQ regulators: MATLAB's `lqr` and `dlqr` forms, u = −K x.
 
+use super::Result;
 use crate::c64;
-use crate::riccati::{self, Options, Problem, Report, Result};
+use crate::riccati::{self, Options, Problem, Report};
 use faer::{Mat, MatRef};
 
 /// An LQ design: gain, Riccati solution and closed-loop poles.
@@ -67,7 +68,7 @@ pub fn dlqr(a: MatRef<f64>, b: MatRef<f64>, q: MatRef<f64>, r: MatRef<f64>) -> R
 
 /// Discrete LQR of a [`Problem`] (cross term N as `s`).
 pub fn dlqr_with(p: &Problem, o: &Options) -> Result<Lq> {
-    riccati::dare_with(p, o).map(Lq::from)
+    Ok(riccati::dare_with(p, o).map(Lq::from)?)
 }
 
 /// Continuous LQR: minimises ∫ xᵀQx + uᵀRu for ẋ = A x + B u.
@@ -77,5 +78,28 @@ pub fn lqr(a: MatRef<f64>, b: MatRef<f64>, q: MatRef<f64>, r: MatRef<f64>) -> Re
 
 /// Continuous LQR of a [`Problem`].
 pub fn lqr_with(p: &Problem, o: &Options) -> Result<Lq> {
-    riccati::care_with(p, o).map(Lq::from)
+    Ok(riccati::care_with(p, o).map(Lq::from)?)
+}
+
+/// LQR of a model, the equation chosen by its domain: the DARE ([`dlqr`]) for a discrete
+/// model, the CARE ([`lqr`]) for a continuous one — MATLAB's `lqr(sys, Q, R)`.
+///
+/// ```
+/// use tiller::design::lqr_sys;
+/// use tiller::linalg::diag;
+/// use tiller::lti::{Domain, StateSpace};
+/// let one = diag(&[1.0]);
+/// let g = StateSpace::new(diag(&[1.0]), one.clone(), one.clone(), diag(&[0.0]), Domain::Continuous)?;
+/// let k = lqr_sys(&g, one.as_ref(), one.as_ref())?;
+/// assert!((k.k[(0, 0)] - (1.0 + 2f64.sqrt())).abs() < 1e-12); // s = −√2
+/// let gd = StateSpace::new(diag(&[1.1]), one.clone(), one.clone(), diag(&[0.0]), Domain::Discrete(0.1))?;
+/// assert!(lqr_sys(&gd, one.as_ref(), one.as_ref())?.poles[0].norm() < 1.0);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub fn lqr_sys(sys: &crate::lti::StateSpace, q: MatRef<f64>, r: MatRef<f64>) -> Result<Lq> {
+    if sys.domain().is_discrete() {
+        dlqr(sys.a(), sys.b(), q, r)
+    } else {
+        lqr(sys.a(), sys.b(), q, r)
+    }
 }

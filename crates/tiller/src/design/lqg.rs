@@ -6,12 +6,13 @@
 //! K = dlqr(A_a, B_a, Q_lq, R_lq), K_y = the first p columns of K,
 //! L = the predictor gain of the dual DARE (A_aᵀ, C_aᵀ, Q_kf, R_kf) (= dlqr(A_aᵀ, C_aᵀ, Q_kf, R_kf)ᵀ).
 
+use super::Result;
 use super::{Kalman, cols, dlqr, row_major};
 use crate::c64;
-use crate::error::RiccatiError;
+use crate::error::DesignError;
 use crate::linalg::{self, block2};
 use crate::lti::StateSpace;
-use crate::riccati::{Report, Result};
+use crate::riccati::Report;
 use faer::{Mat, MatRef};
 
 /// The LQG design and everything a report needs.
@@ -53,15 +54,19 @@ pub fn lqg_velocity(
     r_kf: MatRef<f64>,
 ) -> Result<LqgDesign> {
     if !sys.domain().is_discrete() {
-        return Err(RiccatiError::Unsupported(
-            "the velocity-form LQG is designed on a discrete model".into(),
-        ));
+        return Err(DesignError::Domain {
+            design: "the velocity-form LQG",
+            needs: "discrete",
+            hint: "",
+        });
     }
     let (n, m, p) = (sys.n(), sys.m(), sys.p());
     if m != p {
-        return Err(RiccatiError::Unsupported(format!(
-            "the DC-gain precompensator needs as many inputs as outputs; the model has {m} inputs and {p} outputs"
-        )));
+        return Err(DesignError::NotSquare {
+            why: "the DC-gain precompensator",
+            m,
+            p,
+        });
     }
     let na = n + p;
     super::dims("Q_lq", q_lq, na, na)?;

@@ -9,12 +9,15 @@ mod runtime;
 mod tracking;
 
 pub use kalman::{Kalman, dlqe, lqe};
-pub use lq::{Lq, dlqr, dlqr_with, lqr, lqr_with};
+pub use lq::{Lq, dlqr, dlqr_with, lqr, lqr_sys, lqr_with};
 pub use lqg::{LqgDesign, lqg_velocity};
 pub use runtime::Runtime;
 pub use tracking::{Dlqti, Lqi, dlqt_i, lqi};
 
-use crate::error::RiccatiError;
+use crate::error::{DesignError, RiccatiError};
+
+/// Result of a design.
+pub type Result<T, E = DesignError> = core::result::Result<T, E>;
 use faer::{Mat, MatRef};
 
 /// Row-major copy of a matrix, the layout the tiller-core runtimes load.

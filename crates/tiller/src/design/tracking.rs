@@ -6,12 +6,13 @@
 //! - [`lqi`]: MATLAB's `lqi`: the integrator ẋ_i = r − y (continuous) or
 //!   x_i(k+1) = x_i(k) + T_s (r(k) − y(k)) (discrete), u = −K [x; x_i].
 
+use super::Result;
 use super::{cols, row_major};
 use crate::c64;
-use crate::error::RiccatiError;
+use crate::error::DesignError;
 use crate::linalg::{self, block2};
 use crate::lti::StateSpace;
-use crate::riccati::{self, Options, Problem, Report, Result};
+use crate::riccati::{self, Options, Problem, Report};
 use faer::{Mat, MatRef};
 
 /// A DLQT-I design.
@@ -44,9 +45,11 @@ pub struct Dlqti {
 /// DLQT-I of a discrete model with output weight Q (p×p) and input weight R (m×m).
 pub fn dlqt_i(sys: &StateSpace, q: MatRef<f64>, r: MatRef<f64>) -> Result<Dlqti> {
     if !sys.domain().is_discrete() {
-        return Err(RiccatiError::Unsupported(
-            "DLQT-I is designed on a discrete model (add discretize = { ts, method })".into(),
-        ));
+        return Err(DesignError::Domain {
+            design: "DLQT-I",
+            needs: "discrete",
+            hint: " (add discretize = { ts, method })",
+        });
     }
     let (n, m, p) = (sys.n(), sys.m(), sys.p());
     super::dims("Q", q, p, p)?;
@@ -122,17 +125,12 @@ impl Lqi {
         let (m, n, p) = (self.k.nrows(), self.c.ncols(), self.c.nrows());
         let h = match (self.ts, h) {
             (Some(ts), None) => ts,
-            (Some(ts), Some(h)) if h == ts => ts,
-            (Some(ts), Some(h)) => {
-                return Err(RiccatiError::Unsupported(format!(
-                    "the design is discrete with Ts = {ts}; the runtime cannot run it at h = {h}"
-                )));
-            }
+            // The relative tolerance of every sample-time comparison (lti::same_ts).
+            (Some(ts), Some(h)) if crate::lti::same_ts(ts, h) => ts,
+            (Some(ts), Some(h)) => return Err(DesignError::SampleTime { ts, h }),
             (None, Some(h)) if h > 0.0 && h.is_finite() => h,
-            (None, _) => {
-                return Err(RiccatiError::Unsupported(
-                    "a continuous LQI design needs the controller's sample time h > 0".into(),
-                ));
+            (None, h) => {
+                return Err(DesignError::NoSampleTime { design: "LQI", h });
             }
         };
         let len = tiller_core::Lqi::<f64, Vec<f64>>::storage_len(n, m, p);

@@ -30,7 +30,13 @@ pub enum Domain {
 }
 
 /// Relative tolerance under which two sample times count as equal.
-const TS_RTOL: f64 = 1e-9;
+pub const TS_RTOL: f64 = 1e-9;
+
+/// True when two sample times are equal to [`TS_RTOL`] relative: the one comparison of
+/// sample times across tiller (model interconnections, runtimes, CLI checks).
+pub fn same_ts(a: f64, b: f64) -> bool {
+    (a - b).abs() <= TS_RTOL * a.abs().max(b.abs())
+}
 
 impl Domain {
     /// A discrete domain; errors unless `ts` is positive and finite.
@@ -67,7 +73,7 @@ impl Domain {
     pub fn check_same(&self, other: &Domain) -> Result<()> {
         let same = match (*self, *other) {
             (Domain::Continuous, Domain::Continuous) => true,
-            (Domain::Discrete(a), Domain::Discrete(b)) => (a - b).abs() <= TS_RTOL * a.max(b),
+            (Domain::Discrete(a), Domain::Discrete(b)) => same_ts(a, b),
             _ => false,
         };
         if same {

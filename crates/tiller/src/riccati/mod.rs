@@ -30,7 +30,7 @@ use crate::analysis::uncontrollable_unstable_mode;
 use crate::c64;
 use crate::error::RiccatiError;
 use crate::linalg::{self, Lu, norm_fro};
-use crate::lti::{Domain, fmt_complex};
+use crate::lti::fmt_complex;
 use faer::linalg::solvers::Solve;
 use faer::{Mat, MatRef};
 
@@ -149,11 +149,9 @@ enum Kind {
 }
 
 impl Kind {
-    fn domain(self) -> Domain {
-        match self {
-            Kind::Dare => Domain::Discrete(1.0),
-            Kind::Care => Domain::Continuous,
-        }
+    /// Discrete-time stability for the DARE, continuous-time for the CARE.
+    fn discrete(self) -> bool {
+        self == Kind::Dare
     }
 }
 
@@ -422,13 +420,13 @@ fn closed_loop(p: &Problem, k: &Mat<f64>) -> Result<Vec<c64>> {
 /// Explains why no stabilising solution came out: PBH tests on the reduced problem,
 /// else the boundary eigenvalue.
 fn diagnose(red: &Reduced, kind: Kind, fallback: RiccatiError) -> RiccatiError {
-    let domain = kind.domain();
-    if let Ok(Some(l)) = uncontrollable_unstable_mode(red.a.as_ref(), red.b.as_ref(), domain) {
+    let discrete = kind.discrete();
+    if let Ok(Some(l)) = uncontrollable_unstable_mode(red.a.as_ref(), red.b.as_ref(), discrete) {
         return RiccatiError::NotStabilizable {
             eigenvalue: fmt_complex(l),
         };
     }
-    if let Ok(Some(l)) = uncontrollable_unstable_mode(red.a.transpose(), red.q.as_ref(), domain) {
+    if let Ok(Some(l)) = uncontrollable_unstable_mode(red.a.transpose(), red.q.as_ref(), discrete) {
         let on_boundary = match kind {
             Kind::Dare => (l.norm() - 1.0).abs() <= 1e-8,
             Kind::Care => l.re.abs() <= 1e-8 * l.norm().max(1.0),
@@ -504,7 +502,7 @@ fn finish(
     let bad = poles
         .iter()
         .copied()
-        .find(|&z| !kind.domain().is_stable_pole(z));
+        .find(|&z| !crate::analysis::is_strictly_stable(z, kind.discrete()));
     if let Some(z) = bad {
         let (what, boundary) = match kind {
             Kind::Dare => ("symplectic pencil", "unit circle"),

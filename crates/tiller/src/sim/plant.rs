@@ -246,12 +246,8 @@ impl<const N: usize, const M: usize, const P: usize> PlantKernel for FixedPlant<
         } else {
             self.sum::<2>(x, v)
         };
-        // Columns starts a sum from its first product, gemv from +0: adding +0 turns the
-        // one difference, an exact −0, into gemv's +0 and leaves every other value as it
-        // is, so both kernels give the same bits.
-        for v in xn.iter_mut() {
-            *v += 0.0;
-        }
+        // Columns starts a sum from its first product, gemv from +0, so an exact zero may
+        // come out as −0 here; the loop's flush of subnormals maps it to +0, as gemv's.
     }
 }
 

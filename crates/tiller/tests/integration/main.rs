@@ -3,6 +3,7 @@
 
 mod cases;
 mod design_cases;
+mod engine;
 mod methods;
 mod nonlinear;
 mod profiles;
