@@ -924,4 +924,14 @@ fn long_runs_stream_in_bounded_memory() {
         "simulation.t_final: 200000000 samples: --plot keeps every sample, 30400 MB, more than the 2000 MB allowed",
     );
     assert!(!png.exists());
+    // An open loop keeps its trace: one too long for memory is refused before it starts.
+    let open = std::fs::read_to_string(root().join("examples/bench_fopdt_step.toml")).unwrap();
+    let t_line = open.lines().find(|l| l.starts_with("t_final")).unwrap();
+    fails(
+        "long_open.toml",
+        &open.replace(t_line, "t_final = 1e7"),
+        &["simulate"],
+        2,
+        "simulation.t_final: 1000000000 samples: an open-loop run keeps every sample",
+    );
 }

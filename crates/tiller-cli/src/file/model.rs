@@ -1,0 +1,174 @@
+//! `[model]`: which kind of model the file holds, its `discretize`, and the parsed
+//! [`ModelSpec`] every command starts from.
+
+use super::lti::{parse_ss, parse_tf};
+use super::noise::{Noise, parse_noise};
+use super::plants::parse_plant;
+use super::{Doc, Table};
+use crate::error::CliError;
+use tiller::Mat;
+use tiller::discretize::{METHOD_NAMES, Method, c2d};
+use tiller::lti::{Domain, StateSpace, TfMatrix, tfm2ss};
+
+/// The model a file describes, before any design.
+#[derive(Clone, Debug)]
+pub enum Model {
+    /// A state-space model (boxed: it is much larger than a transfer matrix handle).
+    Ss(Box<StateSpace>),
+    /// A (SISO or MIMO) transfer function.
+    Tf(TfMatrix),
+}
+
+impl Model {
+    /// A state-space view: the model itself, or a minimal realisation of a transfer matrix.
+    pub fn to_ss(&self) -> tiller::error::Result<StateSpace> {
+        match self {
+            Model::Ss(s) => Ok((**s).clone()),
+            Model::Tf(g) => tfm2ss(g),
+        }
+    }
+
+    /// The time domain.
+    pub fn domain(&self) -> Domain {
+        match self {
+            Model::Ss(s) => s.domain(),
+            Model::Tf(g) => g.domain(),
+        }
+    }
+}
+
+/// Everything `[model]` holds.
+#[derive(Clone, Debug)]
+pub struct ModelSpec {
+    /// The model after any `discretize`.
+    pub model: Model,
+    /// The continuous model before `discretize`, when there was one.
+    pub continuous: Option<Model>,
+    /// Process-noise input matrix Γ (`g`), n×q.
+    pub g: Option<Mat<f64>>,
+    /// Noise variances.
+    pub noise: Option<Noise>,
+    /// The nonlinear plant the simulation integrates (`nonlinear = true` on a physical
+    /// plant); the design keeps using `model`, its (discretised) linearisation.
+    pub nonlinear: Option<tiller::plants::Fossen3DofNonlinear>,
+}
+
+const SS_KEYS: &[&str] = &[
+    "domain",
+    "ts",
+    "a",
+    "b",
+    "c",
+    "d",
+    "g",
+    "state_names",
+    "input_names",
+    "output_names",
+    "discretize",
+    "noise",
+];
+const TF_KEYS: &[&str] = &[
+    "domain",
+    "ts",
+    "num",
+    "den",
+    "input_names",
+    "output_names",
+    "discretize",
+];
+const PLANT_KEYS: &[&str] = &[
+    "plant",
+    "params",
+    "discretize",
+    "noise",
+    "nonlinear",
+    "kinematics",
+];
+/// Physical plants `plant = ...` accepts.
+pub const PLANTS: &[&str] = &["fossen3dof", "fopdt"];
+
+/// Parses `[model]` of a document.
+pub fn parse_model(doc: &Doc) -> Result<ModelSpec, CliError> {
+    let t = doc
+        .table("model")?
+        .ok_or_else(|| doc.err("model", "missing: the file needs a [model] table"))?;
+    let t = Table::new(doc, "model", t);
+    let mut nonlinear = None;
+    let (model, g) = if t.has("plant") {
+        t.only(PLANT_KEYS)?;
+        let (lin, nl) = parse_plant(&t)?;
+        nonlinear = nl;
+        (Model::Ss(Box::new(lin)), None)
+    } else if t.has("num") || t.has("den") {
+        t.only(TF_KEYS)?;
+        (Model::Tf(parse_tf(&t)?), None)
+    } else if t.has("a") {
+        t.only(SS_KEYS)?;
+        parse_ss(&t)?
+    } else {
+        return Err(doc.err("model", "needs a state-space model (a, b, ...), a transfer function (num, den) or a physical plant (plant = ...)"));
+    };
+    let noise = parse_noise(&t, &model, g.as_ref())?;
+    // A plant sampled exactly by its own rule (fopdt with delay = "exact") is discrete
+    // already: its `discretize` was the sample time.
+    let presampled = model.domain().is_discrete() && t.has("plant");
+    let (model, continuous) = match t.table("discretize")? {
+        _ if presampled => (model, None),
+        None => (model, None),
+        Some(dt) => {
+            dt.only(&["ts", "method", "prewarp"])?;
+            if model.domain().is_discrete() {
+                return Err(t.err("discretize", "the model is already discrete"));
+            }
+            let ts = dt
+                .number("ts")?
+                .ok_or_else(|| dt.err("ts", "missing: discretize needs a sample time"))?;
+            if ts <= 0.0 {
+                return Err(dt.err("ts", format!("must be positive, got {ts}")));
+            }
+            let method = parse_method(&dt, "method", dt.string("method")?.unwrap_or("zoh"))?;
+            let method =
+                with_prewarp(method, dt.number("prewarp")?).map_err(|m| dt.err("prewarp", m))?;
+            let sd = match &model {
+                Model::Ss(s) => Model::Ss(Box::new(
+                    c2d(s, ts, method)
+                        .map_err(|e| CliError::at(&doc.file, &t.key("discretize"), e))?,
+                )),
+                Model::Tf(g) => Model::Tf(
+                    tiller::discretize::c2d_tfm(g, ts, method)
+                        .map_err(|e| CliError::at(&doc.file, &t.key("discretize"), e))?,
+                ),
+            };
+            (sd, Some(model))
+        }
+    };
+    Ok(ModelSpec {
+        model,
+        continuous,
+        g,
+        noise,
+        nonlinear,
+    })
+}
+
+/// A method name as accepted by `discretize.method` and `--method`.
+pub fn parse_method(t: &Table, key: &str, name: &str) -> Result<Method, CliError> {
+    Method::parse(name).ok_or_else(|| {
+        t.err(
+            key,
+            format!("unknown method \"{name}\" (expected one of: {METHOD_NAMES})"),
+        )
+    })
+}
+
+/// Adds a prewarp frequency to Tustin; refuses it for the other methods.
+pub fn with_prewarp(method: Method, prewarp: Option<f64>) -> Result<Method, String> {
+    match (method, prewarp) {
+        (m, None) => Ok(m),
+        (Method::Tustin { .. }, Some(w)) => Ok(Method::Tustin { prewarp: Some(w) }),
+        (m, Some(_)) => Err(format!(
+            "a prewarp frequency applies to tustin only, not {}",
+            m.name()
+        )),
+    }
+}
