@@ -2,18 +2,14 @@
 //! this file so the repository stands alone). Printed values have four decimals, so the
 //! tolerance is 5e-4 absolute unless a test says otherwise.
 
+use super::common::{helicopter, m};
 use tiller::analysis::{ctrb_rank, obsv_rank};
 use tiller::discretize::{Method, c2d, c2d_tf, d2c, d2c_tf};
-use tiller::linalg::from_rows;
-use tiller::lti::{Domain, StateSpace, Tf, ss2tf, tf2ss};
+use tiller::lti::{Domain, Tf, ss2tf, tf2ss};
 use tiller::plants::Fossen3Dof;
 use tiller::{Mat, MatRef};
 
 const PRINTED: f64 = 5e-4;
-
-fn m(rows: &[&[f64]]) -> Mat<f64> {
-    from_rows(&rows.iter().map(|r| r.to_vec()).collect::<Vec<_>>()).unwrap()
-}
 
 fn assert_close(what: &str, got: MatRef<f64>, want: &Mat<f64>, tol: f64) {
     assert_eq!(
@@ -185,23 +181,6 @@ fn usv_full_tf_numerator_is_not_truncated() {
     let g = ss2tf(&Fossen3Dof::cybership1(-0.04).linear_model().unwrap()).unwrap();
     let c = g.get(1, 1).num().coeffs()[1];
     assert!((c - 0.014451).abs() < 5e-6, "{c}");
-}
-
-fn helicopter() -> StateSpace {
-    let a = m(&[
-        &[0.98693, 0.00680, 0.01817, 0.01255],
-        &[0.00251, 0.92555, 0.00574, -0.00428],
-        &[-0.16821, 0.41685, 0.43939, 0.34065],
-        &[0.05298, -1.15616, 0.12515, -0.01020],
-    ]);
-    let b = m(&[
-        &[0.05586, -0.03637],
-        &[-0.00944, 0.11051],
-        &[0.80150, -1.06704],
-        &[-0.20499, 1.77447],
-    ]);
-    let c = m(&[&[1.0, 0.0, 0.0, 0.0], &[0.0, 1.0, 0.0, 0.0]]);
-    StateSpace::new(a, b, c, Mat::zeros(2, 2), Domain::discrete(0.05).unwrap()).unwrap()
 }
 
 #[test]

@@ -3,17 +3,14 @@
 //! 5e-4 absolute on small entries (four printed decimals), 0.05 absolute on the DLQT-I P̃
 //! printed with one decimal.
 
+use super::common::{helicopter, m};
 use tiller::design::{dlqe, dlqr, dlqt_i, lqg_velocity, lqi};
 use tiller::discretize::{Method as Disc, c2d};
-use tiller::linalg::{diag, from_rows};
+use tiller::linalg::diag;
 use tiller::lti::{Domain, StateSpace};
 use tiller::plants::Fossen3Dof;
 use tiller::riccati::{Method, Options, Problem, dare_with, laub_dare_steps};
 use tiller::{Mat, MatRef};
-
-fn m(rows: &[&[f64]]) -> Mat<f64> {
-    from_rows(&rows.iter().map(|r| r.to_vec()).collect::<Vec<_>>()).unwrap()
-}
 
 /// |got − want| ≤ abs + rel·|want| entrywise.
 fn close(what: &str, got: MatRef<f64>, want: &Mat<f64>, rel: f64, abs: f64) {
@@ -233,23 +230,6 @@ fn usv_dlqt_i_both_models() {
             &i3,
         );
     }
-}
-
-fn helicopter() -> StateSpace {
-    let a = m(&[
-        &[0.98693, 0.00680, 0.01817, 0.01255],
-        &[0.00251, 0.92555, 0.00574, -0.00428],
-        &[-0.16821, 0.41685, 0.43939, 0.34065],
-        &[0.05298, -1.15616, 0.12515, -0.01020],
-    ]);
-    let b = m(&[
-        &[0.05586, -0.03637],
-        &[-0.00944, 0.11051],
-        &[0.80150, -1.06704],
-        &[-0.20499, 1.77447],
-    ]);
-    let c = m(&[&[1.0, 0.0, 0.0, 0.0], &[0.0, 1.0, 0.0, 0.0]]);
-    StateSpace::new(a, b, c, Mat::zeros(2, 2), Domain::discrete(0.05).unwrap()).unwrap()
 }
 
 #[test]

@@ -2,6 +2,7 @@
 //! link instead of one per file keeps a clean build of the suite short).
 
 mod cases;
+mod common;
 mod design_cases;
 mod engine;
 mod methods;

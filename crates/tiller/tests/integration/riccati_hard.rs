@@ -2,15 +2,12 @@
 //! (1995), and property tests of the Riccati equations. Each case states what the robust
 //! method achieves.
 
+use super::common::m;
 use proptest::prelude::*;
-use tiller::linalg::{self, diag, from_rows};
+use tiller::linalg::{self, diag};
 use tiller::riccati::{Method, Options, Problem, care_with, dare_with};
 use tiller::rng::Rng;
 use tiller::{Mat, MatRef, RiccatiError};
-
-fn m(rows: &[&[f64]]) -> Mat<f64> {
-    from_rows(&rows.iter().map(|r| r.to_vec()).collect::<Vec<_>>()).unwrap()
-}
 
 const ROBUST: Options = Options {
     method: Method::Robust,
