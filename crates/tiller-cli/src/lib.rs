@@ -6,4 +6,3 @@ pub mod cmd;
 pub mod error;
 pub mod file;
 pub mod output;
-pub mod plot;

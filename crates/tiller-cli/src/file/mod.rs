@@ -7,7 +7,8 @@
 //! One file per part: `doc` (the reader: [`Node`], [`Doc`], [`Table`]), `model` (`[model]`
 //! and `discretize`: [`ModelSpec`]), `lti` (state space, transfer functions), `plants`
 //! (physical plants), `noise` (`[model.noise]`), `scenario` (`[simulation]`: lengths,
-//! profiles, limits, integrators). Each turns file text into library values; the commands
+//! profiles, limits, integrators), `simulation` (`[simulation]` as a whole closed- or
+//! open-loop run). Each turns file text into library values; the commands
 //! call the library with them.
 
 mod doc;
@@ -16,7 +17,10 @@ mod model;
 mod noise;
 mod plants;
 pub mod scenario;
+pub mod simulation;
 
 pub use doc::{Doc, Node, Table};
-pub use model::{Model, ModelSpec, PLANTS, parse_method, parse_model, with_prewarp};
+pub use model::{
+    Model, ModelSpec, NonlinearPlant, PLANTS, parse_method, parse_model, with_prewarp,
+};
 pub use noise::Noise;

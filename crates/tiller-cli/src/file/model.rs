@@ -50,7 +50,26 @@ pub struct ModelSpec {
     pub noise: Option<Noise>,
     /// The nonlinear plant the simulation integrates (`nonlinear = true` on a physical
     /// plant); the design keeps using `model`, its (discretised) linearisation.
-    pub nonlinear: Option<tiller::plants::Fossen3DofNonlinear>,
+    pub nonlinear: Option<NonlinearPlant>,
+}
+
+/// A nonlinear plant of `[model]`: any [`tiller::sim::ode::Plant`], shared (a file's
+/// plant is read once and integrated by every run, Monte-Carlo runs included).
+#[derive(Clone)]
+pub struct NonlinearPlant(pub std::sync::Arc<dyn tiller::sim::ode::Plant + Send>);
+
+impl NonlinearPlant {
+    /// The plant as the simulator takes it.
+    pub fn ode(&self) -> &dyn tiller::sim::ode::Plant {
+        &*self.0
+    }
+}
+
+impl std::fmt::Debug for NonlinearPlant {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let p = self.ode();
+        write!(f, "NonlinearPlant({}x{}x{})", p.n(), p.m(), p.p())
+    }
 }
 
 const SS_KEYS: &[&str] = &[

@@ -2,15 +2,13 @@
 //! and, with `nonlinear = true`, the nonlinear plant the simulation integrates.
 
 use super::Table;
-use super::model::PLANTS;
+use super::model::{NonlinearPlant, PLANTS};
 use crate::error::CliError;
 use tiller::lti::StateSpace;
 use tiller::plants::Fossen3Dof;
 
 /// The linear model of a physical plant and, with `nonlinear = true`, its nonlinear model.
-pub(super) fn parse_plant(
-    t: &Table,
-) -> Result<(StateSpace, Option<tiller::plants::Fossen3DofNonlinear>), CliError> {
+pub(super) fn parse_plant(t: &Table) -> Result<(StateSpace, Option<NonlinearPlant>), CliError> {
     let name = t.string("plant")?.unwrap_or_default();
     let nonlinear = t.boolean("nonlinear")?.unwrap_or(false);
     let kinematics = t.boolean("kinematics")?.unwrap_or(false);
@@ -62,11 +60,11 @@ pub(super) fn parse_plant(
                 return Err(p.err(k, "quadratic damping needs nonlinear = true in [model] (the linear model has none)"));
             }
             let nl = if nonlinear {
-                Some(
-                    f.nonlinear(kinematics)
-                        .and_then(|n| n.with_quadratic_damping(quad))
-                        .map_err(merr)?,
-                )
+                let nl = f
+                    .nonlinear(kinematics)
+                    .and_then(|n| n.with_quadratic_damping(quad))
+                    .map_err(merr)?;
+                Some(NonlinearPlant(std::sync::Arc::new(nl)))
             } else {
                 None
             };

@@ -50,8 +50,7 @@ pub fn count(t: &Table, k: &str) -> Result<Option<u64>, CliError> {
 /// The states the simulation integrates: the model's, or with `kinematics = true` the
 /// nonlinear plant's [ν; η] (the model's states ν first).
 pub fn plant_states(spec: &crate::file::ModelSpec, n: usize) -> usize {
-    use tiller::sim::ode::Plant;
-    spec.nonlinear.as_ref().map_or(n, |pl| pl.n())
+    spec.nonlinear.as_ref().map_or(n, |pl| pl.ode().n())
 }
 
 /// The noise of `[model]` (`g`, `[model.noise]`) when `noise = true`. With kinematics,

@@ -138,7 +138,21 @@ pub fn simulate<'p, C: Controller<f64> + ?Sized, S: Sink + ?Sized>(
     sc: &Scenario,
     sink: &mut S,
 ) -> Result<Outcome, SimError> {
-    match plant.into() {
+    run_plant(plant.into(), &mut ByRef(ctrl), sc, &mut ByRef(sink))
+}
+
+/// The engine of [`simulate`], compiled once here: the controller and the sink are called
+/// through their vtables (an indirect call or two per sample, next to a sample's hundred
+/// nanoseconds), so a caller's build does not compile the ten sample loops (five plant
+/// kernels, each in a baseline and an AVX2 build) anew for every controller and sink it
+/// uses — which made most of a clean build's time.
+fn run_plant(
+    plant: Plant,
+    ctrl: &mut dyn Controller<f64>,
+    sc: &Scenario,
+    sink: &mut dyn Sink,
+) -> Result<Outcome, SimError> {
+    match plant {
         Plant::Lti(sys) => {
             let pr = prepare(&sys, ctrl, sc)?;
             macro_rules! fixed {
@@ -163,14 +177,109 @@ pub fn simulate<'p, C: Controller<f64> + ?Sized, S: Sink + ?Sized>(
     }
 }
 
+/// A borrowed controller or sink as a sized value, so that any one (`dyn` included)
+/// becomes a `&mut dyn` for [`run_plant`].
+struct ByRef<'a, T: ?Sized>(&'a mut T);
+
+/// The controller's step compiled for AVX2 (the controller's code inlined here), as it
+/// was when the sample loop was instantiated for each controller: the loop runs in an
+/// AVX2 build, and a controller called through a vtable would otherwise run its products
+/// on two lanes instead of four. The same operations in the same order (no fused
+/// multiply-adds), so the numbers are the baseline build's bit for bit.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn step_avx2<C: Controller<f64> + ?Sized>(c: &mut C, y: &[f64], r: &[f64], u: &mut [f64]) {
+    c.step(y, r, u)
+}
+
+/// [`Controller::output_estimate`] in an AVX2 build (see [`step_avx2`]).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn output_estimate_avx2<C: Controller<f64> + ?Sized>(c: &C, yhat: &mut [f64]) -> bool {
+    c.output_estimate(yhat)
+}
+
+/// True when the CPU has AVX2 (the detection is cached by the standard library).
+#[inline]
+fn has_avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+impl<C: Controller<f64> + ?Sized> Controller<f64> for ByRef<'_, C> {
+    #[inline]
+    fn n_measurements(&self) -> usize {
+        self.0.n_measurements()
+    }
+    #[inline]
+    fn n_references(&self) -> usize {
+        self.0.n_references()
+    }
+    #[inline]
+    fn n_controls(&self) -> usize {
+        self.0.n_controls()
+    }
+    #[inline]
+    fn step(&mut self, y: &[f64], r: &[f64], u: &mut [f64]) {
+        #[cfg(target_arch = "x86_64")]
+        if has_avx2() {
+            // SAFETY: the CPU has AVX2 (checked just above).
+            return unsafe { step_avx2(self.0, y, r, u) };
+        }
+        self.0.step(y, r, u)
+    }
+    #[inline]
+    fn reset(&mut self) {
+        self.0.reset()
+    }
+    #[inline]
+    fn state_estimate(&self) -> &[f64] {
+        self.0.state_estimate()
+    }
+    #[inline]
+    fn control_ahead(&self, r: &[f64], u: &mut [f64]) -> bool {
+        self.0.control_ahead(r, u)
+    }
+    #[inline]
+    fn output_estimate(&self, yhat: &mut [f64]) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        if has_avx2() {
+            // SAFETY: the CPU has AVX2 (checked just above).
+            return unsafe { output_estimate_avx2(self.0, yhat) };
+        }
+        self.0.output_estimate(yhat)
+    }
+}
+
+impl<S: Sink + ?Sized> Sink for ByRef<'_, S> {
+    #[inline]
+    fn sample(&mut self, t: f64, r: &[f64], y: &[f64], u: &[f64], x: &[f64]) {
+        self.0.sample(t, r, y, u, x)
+    }
+    #[inline]
+    fn estimate(&mut self, yhat: &[f64], xhat: &[f64]) {
+        self.0.estimate(yhat, xhat)
+    }
+    #[inline]
+    fn wants_estimates(&self) -> bool {
+        self.0.wants_estimates()
+    }
+}
+
 /// The loop of [`simulate`] with the general (run-time-sized) plant kernel, whatever the
 /// size: the reference the fixed-size kernels are tested against.
 #[doc(hidden)]
-pub fn simulate_general<C: Controller<f64> + ?Sized, S: Sink + ?Sized>(
+pub fn simulate_general(
     plant: &StateSpace,
-    ctrl: &mut C,
+    ctrl: &mut dyn Controller<f64>,
     sc: &Scenario,
-    sink: &mut S,
+    sink: &mut dyn Sink,
 ) -> Result<Outcome, SimError> {
     let pr = prepare(plant, ctrl, sc)?;
     Ok(run_loop(&pr, &mut DynPlant::new(plant), ctrl, sc, sink))

@@ -9,7 +9,7 @@ use std::sync::Once;
 use tiller::sim::Trace;
 
 /// DejaVu Sans, Bitstream Vera licence (assets/DejaVuSans.LICENSE).
-static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
 
 fn register_font() {
     static ONCE: Once = Once::new();

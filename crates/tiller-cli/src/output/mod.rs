@@ -1,5 +1,9 @@
 //! Output helpers: JSON values (matrices as arrays of rows, complex numbers as `[re, im]`,
-//! non-finite or absent values as null) and plain-text tables.
+//! non-finite or absent values as null) and plain-text tables; a run's sinks and report
+//! ([`run`]) and its figure ([`plot`]).
+
+pub mod plot;
+pub mod run;
 
 use serde_json::{Value, json};
 use std::fmt::Write;
