@@ -1,7 +1,8 @@
 //! Signals over time that the simulator reads and writes, below both [`crate::sim`] and
 //! [`crate::metrics`]: [`Profile`] (steps, ramps and CSV samples for references,
 //! disturbances and open-loop inputs), [`Trace`] (a recorded run) and [`Sink`] (whatever
-//! receives a run's samples: a trace, running indices, a CSV writer).
+//! receives a run's samples: a trace, running indices, a CSV writer, the [`Envelope`] a
+//! figure of a long run needs).
 
 use crate::error::SimError;
 
@@ -481,4 +482,140 @@ impl<A: Sink + ?Sized, B: Sink + ?Sized> Sink for Tee<'_, A, B> {
 impl Sink for () {
     #[inline]
     fn sample(&mut self, _t: f64, _r: &[f64], _y: &[f64], _u: &[f64], _x: &[f64]) {}
+}
+
+/// Keeps a run's envelope for a figure in bounded memory: the samples are grouped in
+/// `buckets` consecutive buckets and each bucket kept as two rows, the minimum of every
+/// signal over the bucket (at the bucket's first time) and its maximum (at its last
+/// time). Drawn as lines, the two rows trace the band a full-resolution plot of a long
+/// run shows, peaks and noise included, from 2 × `buckets` rows whatever the run's
+/// length. [`Envelope::finish`] gives the rows as a [`Trace`] (a run no longer than
+/// 2 × `buckets` samples is kept as it is).
+///
+/// ```
+/// use tiller::signal::{Envelope, Sink};
+/// let mut env = Envelope::new((1, 1, 1, 0), 1_000_000, 1000);
+/// for k in 0..1_000_000 {
+///     let v = if k == 123_456 { 9.0 } else { (k % 7) as f64 };
+///     env.sample(k as f64, &[], &[v], &[0.0], &[v]);
+/// }
+/// let tr = env.finish();
+/// assert_eq!(tr.len(), 2000);
+/// assert_eq!(tr.y.iter().cloned().fold(f64::MIN, f64::max), 9.0); // the peak is kept
+/// ```
+pub struct Envelope {
+    /// Samples per bucket (1: every sample kept).
+    bucket: usize,
+    /// Samples in the current bucket.
+    k: usize,
+    /// The current sample's row [r, y, u, x, ŷ, x̂] and the bucket's minima and maxima.
+    row: Vec<f64>,
+    /// The estimates [ŷ, x̂] of the coming sample.
+    pending: Vec<f64>,
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+    /// The bucket's first and last times.
+    t0: f64,
+    t1: f64,
+    /// Estimates arrived (their columns are part of the rows).
+    est: bool,
+    out: Trace,
+}
+
+impl Envelope {
+    /// An envelope of a run of `n_steps` samples of `dims` (n, m, p, references) in at
+    /// most `buckets` buckets (at least 1).
+    pub fn new(dims: (usize, usize, usize, usize), n_steps: usize, buckets: usize) -> Envelope {
+        let buckets = buckets.max(1);
+        let bucket = if n_steps <= 2 * buckets {
+            1
+        } else {
+            n_steps.div_ceil(buckets)
+        };
+        let rows = if bucket == 1 { n_steps } else { 2 * buckets };
+        Envelope {
+            bucket,
+            k: 0,
+            row: Vec::new(),
+            pending: Vec::new(),
+            lo: Vec::new(),
+            hi: Vec::new(),
+            t0: 0.0,
+            t1: 0.0,
+            est: false,
+            out: Trace::with_capacity(dims, rows),
+        }
+    }
+
+    /// Appends one row ([r, y, u, x, ŷ, x̂]) to the trace at time `t`.
+    fn push(out: &mut Trace, t: f64, row: &[f64], est: bool) {
+        let (n, m, p, nr) = out.dims;
+        let (r, rest) = row.split_at(nr);
+        let (y, rest) = rest.split_at(p);
+        let (u, rest) = rest.split_at(m);
+        let (x, rest) = rest.split_at(n);
+        if est {
+            let (yhat, xhat) = rest.split_at(p);
+            out.estimate(yhat, xhat);
+        }
+        out.sample(t, r, y, u, x);
+    }
+
+    /// Closes the current bucket.
+    fn flush(&mut self) {
+        if self.k == 0 {
+            return;
+        }
+        Self::push(&mut self.out, self.t0, &self.lo, self.est);
+        Self::push(&mut self.out, self.t1, &self.hi, self.est);
+        self.k = 0;
+    }
+
+    /// The envelope's rows.
+    pub fn finish(mut self) -> Trace {
+        self.flush();
+        self.out
+    }
+}
+
+impl Sink for Envelope {
+    fn sample(&mut self, t: f64, r: &[f64], y: &[f64], u: &[f64], x: &[f64]) {
+        if self.bucket == 1 {
+            if self.est {
+                let (yhat, xhat) = self.pending.split_at(self.out.dims.2);
+                self.out.estimate(yhat, xhat);
+            }
+            self.out.sample(t, r, y, u, x);
+            return;
+        }
+        self.row.clear();
+        for s in [r, y, u, x, &self.pending] {
+            self.row.extend_from_slice(s);
+        }
+        if self.k == 0 {
+            self.t0 = t;
+            self.lo.clone_from(&self.row);
+            self.hi.clone_from(&self.row);
+        } else {
+            for ((lo, hi), v) in self.lo.iter_mut().zip(self.hi.iter_mut()).zip(&self.row) {
+                *lo = lo.min(*v);
+                *hi = hi.max(*v);
+            }
+        }
+        self.t1 = t;
+        self.k += 1;
+        if self.k == self.bucket {
+            self.flush();
+        }
+    }
+    fn estimate(&mut self, yhat: &[f64], xhat: &[f64]) {
+        // Kept until the sample of the same k arrives.
+        self.est = true;
+        self.pending.clear();
+        self.pending.extend_from_slice(yhat);
+        self.pending.extend_from_slice(xhat);
+    }
+    fn wants_estimates(&self) -> bool {
+        true
+    }
 }

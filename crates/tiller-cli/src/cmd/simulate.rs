@@ -16,7 +16,8 @@ use crate::file::simulation::{self, ClosedLoopRun, OpenLoopRun};
 use crate::file::{Doc, ModelSpec};
 use crate::output::plot::Labels;
 use crate::output::run::{
-    self as report, Kept, LONG_RUN, RunSinks, SMALL_TRACE, TRACE_BUDGET, Ticking, progress_bar,
+    self as report, Keep, Kept, LONG_RUN, RunSinks, SMALL_TRACE, TRACE_BUDGET, Ticking,
+    progress_bar,
 };
 use serde_json::{Value, json};
 use std::fmt::Write as _;
@@ -120,32 +121,19 @@ pub fn run_designed(
     ))
 }
 
-/// Whether a closed loop keeps its whole trace: when the plot, step metrics or settling
-/// times need it, or when it is small, and only when it fits in [`TRACE_BUDGET`]. A plot
-/// of a run that does not fit is refused before the run.
-fn keep_trace(
-    doc: &Doc,
-    run: &ClosedLoopRun,
-    bytes: u128,
-    p: usize,
-    paths: Paths,
-) -> Result<bool, CliError> {
+/// What a closed loop keeps: the whole trace when the plot, step metrics or settling
+/// times need it, or when it is small, and only when it fits in [`TRACE_BUDGET`]; for a
+/// plot of a run too long to keep, its envelope.
+fn keep_trace(run: &ClosedLoopRun, bytes: u128, p: usize, paths: Paths) -> Keep {
     let fits = bytes <= TRACE_BUDGET;
-    if paths.plot.is_some() && !fits {
-        return Err(doc.err(
-            "simulation.t_final",
-            format!(
-                "{} samples: --plot keeps every sample, {} MB, more than the {} MB allowed (drop --plot: the run streams to --csv)",
-                run.scenario.n_steps,
-                bytes / 1_000_000,
-                TRACE_BUDGET / 1_000_000
-            ),
-        ));
-    }
     // A short run is kept anyway: its indices are then summed from the trace, as before
     // streaming existed (the streamed sums agree to ~1e-11 relative, not bit for bit).
-    Ok(fits
-        && (paths.plot.is_some() || run.is_step(p) || run.is_regulation() || bytes <= SMALL_TRACE))
+    let wanted = paths.plot.is_some() || run.is_step(p) || run.is_regulation();
+    match (fits, wanted || bytes <= SMALL_TRACE) {
+        (true, true) => Keep::Whole,
+        _ if paths.plot.is_some() => Keep::Envelope,
+        _ => Keep::Indices,
+    }
 }
 
 /// The closed loop once: streamed to the CSV, kept or summed, plotted. The CSV is
@@ -165,7 +153,7 @@ fn run_closed_loop(
     let dims = (run.np, sys.m(), sys.p(), run.nr);
     let nxhat = ctrl.state_estimate().len();
     let bytes = tiller::signal::trace_bytes(dims, nxhat, n_steps);
-    let keep = keep_trace(doc, run, bytes, sys.p(), paths)?;
+    let keep = keep_trace(run, bytes, sys.p(), paths);
     let mut sinks = RunSinks::new(dims, nxhat, n_steps, keep, paths.csv)?;
     let bar = (progress && n_steps >= LONG_RUN).then(|| progress_bar(n_steps as u64, "samples"));
     let outcome = simulate(
@@ -179,7 +167,7 @@ fn run_closed_loop(
         b.finish_and_clear();
     }
     let kept = sinks.finish()?;
-    if let (Some(pp), Some(tr)) = (paths.plot, kept.trace()) {
+    if let (Some(pp), Some(tr)) = (paths.plot, kept.figure()) {
         let title = format!("{} ({} loop)", doc.file, designed.kind);
         report::write_plot(pp, tr, &labels(&title, sys))?;
     }
@@ -282,6 +270,20 @@ fn report_closed_loop(
     }
     if let Some(mc) = mc {
         json["monte_carlo"] = report::monte_carlo(&mut text, mc);
+    }
+    if let Some(pp) = paths.plot {
+        // Only with --plot, so the JSON of a run without one is unchanged.
+        let envelope = kept.trace().is_none();
+        json["figure"] = json!({"path": pp.display().to_string(), "envelope": envelope});
+    }
+    if let (Some(_), None) = (paths.plot, kept.trace()) {
+        let _ = writeln!(
+            text,
+            "\nthe plot draws the envelope of the {n_steps} samples (their minimum and maximum in each of {} intervals): the whole run takes {} MB, more than the {} MB kept",
+            report::FIGURE_BUCKETS,
+            bytes / 1_000_000,
+            TRACE_BUDGET / 1_000_000
+        );
     }
     paths.wrote(&mut text, "\n");
     Output { json, text }

@@ -8,7 +8,7 @@ use serde_json::{Value, json};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use tiller::metrics::{Indices, RunningIndices, StepConvention, StepInfoOptions, step_info};
-use tiller::signal::{CsvWriter, Sink, Trace};
+use tiller::signal::{CsvWriter, Envelope, Sink, Trace};
 use tiller::sim::MonteCarlo;
 
 /// The most a run keeps in memory as a whole trace (for its plot, step metrics and
@@ -98,50 +98,69 @@ pub fn write_plot(path: &Path, tr: &Trace, labels: &super::plot::Labels) -> Resu
     super::plot::plot(path, tr, labels).map_err(|e| io_error("--plot", path, e))
 }
 
-/// Where a closed loop's samples go: a trace kept whole (when the results need it), the
-/// CSV streamed as the samples come, and otherwise running indices.
+/// Buckets of a long run's figure (two rows each: the plot draws at most 4000 points per
+/// series anyway).
+pub const FIGURE_BUCKETS: usize = 2000;
+
+/// What a closed loop keeps of its samples besides the streamed CSV.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Keep {
+    /// The whole trace (a plot, step metrics or settling times need it, or it is small).
+    Whole,
+    /// Running indices, and the envelope of the run for `--plot` (a run too long to keep).
+    Envelope,
+    /// Running indices only.
+    Indices,
+}
+
+/// Where a closed loop's samples go: a trace kept whole (when the results need it and it
+/// fits), the CSV streamed as the samples come, and otherwise running indices and, for a
+/// plot, the run's envelope.
 pub struct RunSinks {
     trace: Option<Trace>,
     csv: Option<(CsvWriter<std::fs::File>, PathBuf)>,
     running: Option<RunningIndices>,
+    envelope: Option<Envelope>,
 }
 
-/// What a run leaves once its sinks are flushed: the kept trace, or the indices summed
-/// as the samples came.
-pub enum Kept {
-    /// The whole run.
-    Trace(Trace),
-    /// Only the running indices (the run was too long to keep).
-    Indices(RunningIndices),
+/// What a run leaves once its sinks are flushed.
+pub struct Kept {
+    whole: Option<Trace>,
+    running: Option<RunningIndices>,
+    envelope: Option<Trace>,
 }
 
 impl Kept {
     /// The run's indices: from the kept trace (as before streaming existed, bit for bit)
     /// or from the running sums (the same to ~1e-11 relative).
     pub fn indices(&self) -> Indices {
-        match self {
-            Kept::Trace(tr) => Indices::of_trace(tr),
-            Kept::Indices(acc) => acc.clone().finish(),
+        match (&self.whole, &self.running) {
+            (Some(tr), _) => Indices::of_trace(tr),
+            (None, Some(acc)) => acc.clone().finish(),
+            // RunSinks keeps one or the other.
+            (None, None) => Indices::of_trace(&Trace::with_capacity((0, 0, 0, 0), 0)),
         }
     }
 
-    /// The kept trace, if any.
+    /// The whole trace, when it was kept.
     pub fn trace(&self) -> Option<&Trace> {
-        match self {
-            Kept::Trace(tr) => Some(tr),
-            Kept::Indices(_) => None,
-        }
+        self.whole.as_ref()
+    }
+
+    /// What a figure draws: the whole trace, or the envelope of a run too long to keep.
+    pub fn figure(&self) -> Option<&Trace> {
+        self.whole.as_ref().or(self.envelope.as_ref())
     }
 }
 
 impl RunSinks {
     /// Sinks for a run of `n_steps` samples of `dims` (n, m, p, references) with `nxhat`
-    /// estimated states; `keep` keeps the whole trace.
+    /// estimated states.
     pub fn new(
         dims: (usize, usize, usize, usize),
         nxhat: usize,
         n_steps: usize,
-        keep: bool,
+        keep: Keep,
         csv_path: Option<&Path>,
     ) -> Result<RunSinks, CliError> {
         let (_, m, p, nr) = dims;
@@ -155,9 +174,11 @@ impl RunSinks {
             }
         };
         Ok(RunSinks {
-            trace: keep.then(|| Trace::with_capacity(dims, n_steps)),
+            trace: (keep == Keep::Whole).then(|| Trace::with_capacity(dims, n_steps)),
             csv,
-            running: (!keep).then(|| RunningIndices::new(p, m, nr == p)),
+            running: (keep != Keep::Whole).then(|| RunningIndices::new(p, m, nr == p)),
+            envelope: (keep == Keep::Envelope)
+                .then(|| Envelope::new(dims, n_steps, FIGURE_BUCKETS)),
         })
     }
 
@@ -166,13 +187,11 @@ impl RunSinks {
         if let Some((w, path)) = self.csv {
             w.finish().map_err(|e| io_error("--csv", &path, e))?;
         }
-        match (self.trace, self.running) {
-            (Some(tr), _) => Ok(Kept::Trace(tr)),
-            (None, Some(acc)) => Ok(Kept::Indices(acc)),
-            (None, None) => Err(CliError::numerical(
-                "internal: a run kept neither its trace nor its indices",
-            )),
-        }
+        Ok(Kept {
+            whole: self.trace,
+            running: self.running,
+            envelope: self.envelope.map(Envelope::finish),
+        })
     }
 }
 
@@ -188,6 +207,9 @@ impl Sink for RunSinks {
         if let Some(acc) = &mut self.running {
             acc.sample(t, r, y, u, x);
         }
+        if let Some(env) = &mut self.envelope {
+            env.sample(t, r, y, u, x);
+        }
     }
     fn estimate(&mut self, yhat: &[f64], xhat: &[f64]) {
         if let Some(tr) = &mut self.trace {
@@ -196,9 +218,14 @@ impl Sink for RunSinks {
         if let Some((w, _)) = &mut self.csv {
             w.estimate(yhat, xhat);
         }
+        if let Some(env) = &mut self.envelope {
+            env.estimate(yhat, xhat);
+        }
     }
     fn wants_estimates(&self) -> bool {
-        self.trace.is_some() || self.csv.as_ref().is_some_and(|(w, _)| w.wants_estimates())
+        self.trace.is_some()
+            || self.envelope.is_some()
+            || self.csv.as_ref().is_some_and(|(w, _)| w.wants_estimates())
     }
 }
 

@@ -875,14 +875,24 @@ fn tiller_limited(kb: u64, args: &[&str]) -> Run {
 fn long_runs_stream_in_bounded_memory() {
     let heli = std::fs::read_to_string(root().join("examples/helicopter_lqg.toml")).unwrap();
     let at = |t_final: &str| heli.replace("t_final = 150.0", &format!("t_final = {t_final}"));
-    // 10^7 samples: the whole trace would take 1.5 GB; streamed, the run fits in 200 MB of
-    // address space (binary, stacks and all) and reports its indices.
-    let p = bad("long_run.toml", &at("500000.0"));
+    // 1.4·10^7 samples: the whole trace would take 2.1 GB, more than a run keeps; streamed,
+    // the run fits in 200 MB of address space (binary, stacks and all), reports its
+    // indices and draws its figure from the run's envelope.
+    let p = bad("long_run.toml", &at("700000.0"));
     let ps = p.to_str().unwrap();
-    let r = tiller_limited(200_000, &["simulate", ps, "--json", "--quiet"]);
+    let png = std::env::temp_dir().join(format!("tiller-long-{}.png", std::process::id()));
+    let pngs = png.to_str().unwrap();
+    let r = tiller_limited(
+        200_000,
+        &["simulate", ps, "--json", "--quiet", "--plot", pngs],
+    );
     assert_eq!(r.code, 0, "{}", r.stderr);
     let v: Value = serde_json::from_str(&r.stdout).unwrap();
-    assert_eq!(v["n_steps"], 10_000_000);
+    assert_eq!(v["n_steps"], 14_000_000);
+    assert_eq!(v["figure"]["envelope"], true);
+    let figure = std::fs::read(&png).unwrap();
+    assert!(figure.starts_with(b"\x89PNG") && figure.len() > 10_000);
+    let _ = std::fs::remove_file(&png);
     // The loop settles on the second reference: the error energy is that of the first
     // 150 s (the short run's) spread over the long run.
     let short = json_of(&["simulate", "examples/helicopter_lqg.toml", "--json"]);
@@ -914,16 +924,6 @@ fn long_runs_stream_in_bounded_memory() {
     assert_eq!(text.lines().count(), 2_000_001, "header and every sample");
     assert!(text.lines().last().unwrap().starts_with("99999.9"));
     let _ = std::fs::remove_file(&csv);
-    // A plot keeps every sample: a run too long for that is refused before it starts.
-    let png = std::env::temp_dir().join(format!("tiller-long-{}.png", std::process::id()));
-    fails(
-        "long_plot.toml",
-        &at("1e7"),
-        &["simulate", "--plot", png.to_str().unwrap()],
-        2,
-        "simulation.t_final: 200000000 samples: --plot keeps every sample, 30400 MB, more than the 2000 MB allowed",
-    );
-    assert!(!png.exists());
     // An open loop keeps its trace: one too long for memory is refused before it starts.
     let open = std::fs::read_to_string(root().join("examples/bench_fopdt_step.toml")).unwrap();
     let t_line = open.lines().find(|l| l.starts_with("t_final")).unwrap();

@@ -84,19 +84,53 @@ pub fn dlqt_i(sys: &StateSpace, q: MatRef<f64>, r: MatRef<f64>) -> Result<Dlqti>
 }
 
 impl Dlqti {
-    /// The design as the tiller-core runtime (measurement: the full state x).
+    /// The design as the tiller-core runtime (measurement: the full state x), its
+    /// buffer on the heap.
     pub fn runtime(&self) -> tiller_core::Dlqti<f64, Vec<f64>> {
+        let len = self.storage_len();
+        self.load(vec![0.0; len])
+            .expect("buffer sized by storage_len")
+    }
+
+    /// The runtime over a fixed array of `LEN` = [`Dlqti::storage_len`] entries, as
+    /// firmware holds it (no allocation); `None` for any other `LEN`. `LEN` is a constant
+    /// expression of the sizes: `tiller_core::Dlqti::<f64, Vec<f64>>::storage_len(n, m, p)`
+    /// is a `const fn` (stable Rust cannot derive it inside the type from n, m, p).
+    ///
+    /// ```
+    /// use tiller::design::dlqt_i;
+    /// use tiller::linalg::diag;
+    /// use tiller::lti::{Domain, StateSpace};
+    /// let plant = StateSpace::new(diag(&[0.9]), diag(&[0.1]), diag(&[1.0]), diag(&[0.0]), Domain::Discrete(0.1))?;
+    /// let d = dlqt_i(&plant, diag(&[1.0]).as_ref(), diag(&[1.0]).as_ref())?;
+    /// const LEN: usize = tiller_core::Dlqti::<f64, Vec<f64>>::storage_len(1, 1, 1);
+    /// let rt = d.runtime_fixed::<LEN>().expect("LEN entries");
+    /// assert!(d.runtime_fixed::<{ LEN + 1 }>().is_none());
+    /// # let _ = rt;
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    pub fn runtime_fixed<const LEN: usize>(&self) -> Option<tiller_core::Dlqti<f64, [f64; LEN]>> {
+        (LEN == self.storage_len()).then(|| self.load([0.0; LEN]))?
+    }
+
+    /// The buffer entries the runtime needs.
+    pub fn storage_len(&self) -> usize {
         let (n, m, p) = (self.k1.ncols(), self.k1.nrows(), self.k2.ncols());
-        let len = tiller_core::Dlqti::<f64, Vec<f64>>::storage_len(n, m, p);
-        let mut rt =
-            tiller_core::Dlqti::new(n, m, p, vec![0.0; len]).expect("buffer sized by storage_len");
+        tiller_core::Dlqti::<f64, Vec<f64>>::storage_len(n, m, p)
+    }
+
+    /// The runtime over `buf` with the design's blocks loaded; `None` when `buf` is not
+    /// [`Dlqti::storage_len`] long.
+    fn load<S: AsRef<[f64]> + AsMut<[f64]>>(&self, buf: S) -> Option<tiller_core::Dlqti<f64, S>> {
+        let (n, m, p) = (self.k1.ncols(), self.k1.nrows(), self.k2.ncols());
+        let mut rt = tiller_core::Dlqti::new(n, m, p, buf)?;
         rt.load(
             &row_major(self.k1.as_ref()),
             &row_major(self.k2.as_ref()),
             &row_major(self.c.as_ref()),
         )
         .expect("blocks sized by the design");
-        rt
+        Some(rt)
     }
 }
 
@@ -122,6 +156,38 @@ impl Lqi {
     /// sample time (MATLAB's form) and `h` must be `None` or equal to it; a continuous
     /// design needs the rate the controller runs at, `h`, and integrates by forward Euler.
     pub fn runtime(&self, h: Option<f64>) -> Result<tiller_core::Lqi<f64, Vec<f64>>> {
+        let len = self.storage_len();
+        Ok(self
+            .load(vec![0.0; len], h)?
+            .expect("buffer sized by storage_len"))
+    }
+
+    /// The runtime over a fixed array of `LEN` = [`Lqi::storage_len`] entries, as
+    /// firmware holds it (no allocation); `Ok(None)` for any other `LEN`, and the errors
+    /// of [`Lqi::runtime`] for `h`.
+    pub fn runtime_fixed<const LEN: usize>(
+        &self,
+        h: Option<f64>,
+    ) -> Result<Option<tiller_core::Lqi<f64, [f64; LEN]>>> {
+        if LEN != self.storage_len() {
+            return Ok(None);
+        }
+        self.load([0.0; LEN], h)
+    }
+
+    /// The buffer entries the runtime needs.
+    pub fn storage_len(&self) -> usize {
+        let (m, n, p) = (self.k.nrows(), self.c.ncols(), self.c.nrows());
+        tiller_core::Lqi::<f64, Vec<f64>>::storage_len(n, m, p)
+    }
+
+    /// The runtime over `buf` at the integration step `h` (see [`Lqi::runtime`]); `None`
+    /// when `buf` is not [`Lqi::storage_len`] long.
+    fn load<S: AsRef<[f64]> + AsMut<[f64]>>(
+        &self,
+        buf: S,
+        h: Option<f64>,
+    ) -> Result<Option<tiller_core::Lqi<f64, S>>> {
         let (m, n, p) = (self.k.nrows(), self.c.ncols(), self.c.nrows());
         let h = match (self.ts, h) {
             (Some(ts), None) => ts,
@@ -133,9 +199,9 @@ impl Lqi {
                 return Err(DesignError::NoSampleTime { design: "LQI", h });
             }
         };
-        let len = tiller_core::Lqi::<f64, Vec<f64>>::storage_len(n, m, p);
-        let mut rt =
-            tiller_core::Lqi::new(n, m, p, vec![0.0; len]).expect("buffer sized by storage_len");
+        let Some(mut rt) = tiller_core::Lqi::new(n, m, p, buf) else {
+            return Ok(None);
+        };
         rt.load(
             &row_major(cols(self.k.as_ref(), 0, n).as_ref()),
             &row_major(cols(self.k.as_ref(), n, p).as_ref()),
@@ -144,7 +210,7 @@ impl Lqi {
             h,
         )
         .expect("blocks sized by the design");
-        Ok(rt)
+        Ok(Some(rt))
     }
 }
 

@@ -355,3 +355,81 @@ fn design_errors_and_sample_times() {
         DesignError::SampleTime { ts: 0.1, h: 0.2 }
     );
 }
+
+/// The array-backed runtimes of DLQT-I and LQI (`runtime_fixed::<LEN>`, as firmware holds
+/// them) run the loop of the heap-backed ones bit for bit; any other length is refused.
+#[test]
+fn array_backed_tracking_runtimes_are_the_heap_ones() {
+    let ship = c2d(
+        &Fossen3Dof::cybership1(0.0).linear_model().unwrap(),
+        0.1,
+        Method::Zoh,
+    )
+    .unwrap();
+    let i3 = diag(&[1.0; 3]);
+    let refs = Profile::steps(vec![(0.0, vec![1.0, 0.5, -0.2])], 3).unwrap();
+    let sc = Scenario::new(400).feedback(Feedback::State).refs(refs);
+    let run = |ctrl: &mut dyn tiller_core::Controller<f64>, sc: &Scenario| {
+        let mut tr = Trace::with_capacity((3, 3, 3, 3), sc.n_steps);
+        simulate(&ship, ctrl, sc, &mut tr).unwrap();
+        tr
+    };
+    let t = tiller::design::dlqt_i(&ship, i3.as_ref(), i3.as_ref()).unwrap();
+    // The length is a constant expression of the sizes (tiller-core's const fn).
+    const DLQTI: usize = tiller_core::Dlqti::<f64, Vec<f64>>::storage_len(3, 3, 3);
+    assert_eq!(t.storage_len(), DLQTI);
+    let heap = run(&mut t.runtime(), &sc);
+    let fixed = run(&mut t.runtime_fixed::<DLQTI>().unwrap(), &sc);
+    assert_eq!((heap.y.clone(), heap.u.clone()), (fixed.y, fixed.u));
+    assert!(t.runtime_fixed::<{ DLQTI - 1 }>().is_none());
+    let q = diag(&[1.0, 1.0, 1.0, 10.0, 10.0, 10.0]);
+    let d = lqi(&ship, q.as_ref(), i3.as_ref()).unwrap();
+    let sc = sc.feedback(Feedback::Output);
+    const LQI: usize = tiller_core::Lqi::<f64, Vec<f64>>::storage_len(3, 3, 3);
+    assert_eq!(d.storage_len(), LQI);
+    let heap = run(&mut d.runtime(None).unwrap(), &sc);
+    let fixed = run(&mut d.runtime_fixed::<LQI>(None).unwrap().unwrap(), &sc);
+    assert_eq!((heap.y, heap.u), (fixed.y, fixed.u));
+    assert!(d.runtime_fixed::<{ LQI + 1 }>(None).unwrap().is_none());
+    assert!(matches!(
+        d.runtime_fixed::<LQI>(Some(0.2)),
+        Err(DesignError::SampleTime { .. })
+    ));
+}
+
+/// A run's envelope holds, for each interval, the minimum and the maximum of every signal
+/// of the kept trace over it (estimates included), at the interval's first and last
+/// times; a run short enough is kept as it is.
+#[test]
+fn the_envelope_is_the_traces_minima_and_maxima_per_interval() {
+    let (model, rt, sc) = heli();
+    let mut full = Trace::with_capacity((4, 2, 2, 2), sc.n_steps);
+    let mut env = tiller::signal::Envelope::new((4, 2, 2, 2), sc.n_steps, 100);
+    simulate(&model, &mut rt.clone(), &sc, &mut Tee(&mut full, &mut env)).unwrap();
+    let env = env.finish();
+    assert_eq!((env.len(), env.nxhat), (200, full.nxhat));
+    let bucket = 30; // 3000 samples in 100 intervals
+    let check = |whole: &[f64], kept: &[f64], w: usize, what: &str| {
+        for b in 0..100 {
+            for j in 0..w {
+                let col = (b * bucket..(b + 1) * bucket).map(|k| whole[k * w + j]);
+                let lo = col.clone().fold(f64::INFINITY, f64::min);
+                let hi = col.fold(f64::NEG_INFINITY, f64::max);
+                assert_eq!(kept[2 * b * w + j], lo, "{what} {j} interval {b} min");
+                assert_eq!(kept[(2 * b + 1) * w + j], hi, "{what} {j} interval {b} max");
+            }
+        }
+    };
+    check(&full.y, &env.y, 2, "y");
+    check(&full.u, &env.u, 2, "u");
+    check(&full.x, &env.x, 4, "x");
+    check(&full.r, &env.r, 2, "r");
+    check(&full.yhat, &env.yhat, 2, "yhat");
+    check(&full.xhat, &env.xhat, full.nxhat, "xhat");
+    assert_eq!((env.t[0], env.t[1], env.t[2]), (full.t[0], full.t[29], full.t[30]));
+    // At most 2 × buckets samples: the run itself.
+    let mut small = tiller::signal::Envelope::new((4, 2, 2, 2), sc.n_steps, 1500);
+    simulate(&model, &mut rt.clone(), &sc, &mut small).unwrap();
+    let small = small.finish();
+    assert_eq!((small.t, small.y, small.xhat), (full.t, full.y, full.xhat));
+}
