@@ -426,7 +426,10 @@ fn the_envelope_is_the_traces_minima_and_maxima_per_interval() {
     check(&full.r, &env.r, 2, "r");
     check(&full.yhat, &env.yhat, 2, "yhat");
     check(&full.xhat, &env.xhat, full.nxhat, "xhat");
-    assert_eq!((env.t[0], env.t[1], env.t[2]), (full.t[0], full.t[29], full.t[30]));
+    assert_eq!(
+        (env.t[0], env.t[1], env.t[2]),
+        (full.t[0], full.t[29], full.t[30])
+    );
     // At most 2 × buckets samples: the run itself.
     let mut small = tiller::signal::Envelope::new((4, 2, 2, 2), sc.n_steps, 1500);
     simulate(&model, &mut rt.clone(), &sc, &mut small).unwrap();
