@@ -74,11 +74,13 @@ impl Method {
 /// The names accepted by [`Method::parse`], for error messages.
 pub const METHOD_NAMES: &str = "zoh, foh, tustin, euler, backward, matched";
 
-fn need_continuous(sys_domain: Domain, what: &str) -> Result<()> {
+fn need_continuous(sys_domain: Domain, what: &'static str) -> Result<()> {
     if sys_domain.is_discrete() {
-        return Err(ModelError::Unsupported(format!(
-            "{what} needs a continuous-time model, got a {sys_domain} one"
-        )));
+        return Err(ModelError::WrongDomain {
+            what,
+            needs: "continuous",
+            got: sys_domain.to_string(),
+        });
     }
     Ok(())
 }
@@ -148,11 +150,11 @@ pub fn c2d(sys: &StateSpace, ts: f64, method: Method) -> Result<StateSpace> {
         Method::Backward => gbt(sys, ts, 1.0, domain),
         Method::Matched => {
             if sys.m() != 1 || sys.p() != 1 {
-                return Err(ModelError::Unsupported(format!(
-                    "matched pole-zero discretisation is for SISO models; this one is {}x{}",
-                    sys.p(),
-                    sys.m()
-                )));
+                return Err(ModelError::NotSiso {
+                    what: "matched pole-zero discretisation",
+                    inputs: sys.m(),
+                    outputs: sys.p(),
+                });
             }
             let g = ss2tf(sys)?;
             let gd = c2d_matched(g.get(0, 0), ts)?;
@@ -253,8 +255,10 @@ pub fn c2d_matched(g: &Tf, ts: f64) -> Result<Tf> {
 /// assert!((g.a()[(0, 0)] + 0.27037).abs() < 1e-5);
 /// ```
 pub fn d2c(sys: &StateSpace, method: Method) -> Result<StateSpace> {
-    let ts = sys.ts().ok_or_else(|| {
-        ModelError::Unsupported("d2c needs a discrete-time model, got a continuous one".into())
+    let ts = sys.ts().ok_or(ModelError::WrongDomain {
+        what: "d2c",
+        needs: "discrete",
+        got: "continuous".into(),
     })?;
     let (n, m) = (sys.n(), sys.m());
     let (a, b, c, d) = (sys.a(), sys.b(), sys.c(), sys.d());
@@ -310,10 +314,11 @@ pub fn d2c(sys: &StateSpace, method: Method) -> Result<StateSpace> {
             let dc = d - c * &x;
             sys.rebuild(ac, bc, cc, dc, Domain::Continuous)
         }
-        other => Err(ModelError::Unsupported(format!(
-            "d2c supports zoh and tustin, not {}",
-            other.name()
-        ))),
+        other => Err(ModelError::MethodNotSupported {
+            what: "d2c",
+            method: other.name(),
+            supported: "zoh and tustin",
+        }),
     }
 }
 

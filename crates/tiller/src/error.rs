@@ -53,9 +53,65 @@ pub enum ModelError {
         /// Dimension they must match.
         expected: usize,
     },
-    /// An operation is only defined for another kind of model.
-    #[error("{0}")]
-    Unsupported(String),
+    /// An operation defined for square models (m = p) on a non-square one.
+    #[error(
+        "{what} are computed for square systems; this one has {inputs} inputs and {outputs} outputs"
+    )]
+    NotSquare {
+        /// What was asked for.
+        what: &'static str,
+        /// Inputs m.
+        inputs: usize,
+        /// Outputs p.
+        outputs: usize,
+    },
+    /// An operation defined for SISO models on a MIMO one.
+    #[error("{what} is for SISO models; this one is {outputs}x{inputs}")]
+    NotSiso {
+        /// What was asked for.
+        what: &'static str,
+        /// Inputs m.
+        inputs: usize,
+        /// Outputs p.
+        outputs: usize,
+    },
+    /// A model without inputs or without outputs where both are needed.
+    #[error("the model has no inputs or no outputs")]
+    NoChannels,
+    /// An improper transfer function (numerator degree above the denominator's), which
+    /// has no state-space realisation.
+    #[error("{}an improper transfer function (numerator degree {num} > denominator degree {den}) has no state-space realisation", entry.map_or(String::new(), |(i, j)| format!("entry ({i}, {j}): ")))]
+    Improper {
+        /// The entry (output, input) of a transfer matrix, if it is one.
+        entry: Option<(usize, usize)>,
+        /// Numerator degree.
+        num: usize,
+        /// Denominator degree.
+        den: usize,
+    },
+    /// A transfer matrix without entries.
+    #[error("empty transfer matrix")]
+    EmptyTfMatrix,
+    /// An operation for one time domain applied to a model of the other.
+    #[error("{what} needs a {needs}-time model, got a {got} one")]
+    WrongDomain {
+        /// The operation.
+        what: &'static str,
+        /// "continuous" or "discrete".
+        needs: &'static str,
+        /// The model's domain.
+        got: String,
+    },
+    /// A method the operation does not implement.
+    #[error("{what} supports {supported}, not {method}")]
+    MethodNotSupported {
+        /// The operation.
+        what: &'static str,
+        /// The method asked for.
+        method: &'static str,
+        /// The methods it supports.
+        supported: &'static str,
+    },
     /// The operation is undefined at this point (a pole sits there).
     #[error("{0}")]
     Singular(String),

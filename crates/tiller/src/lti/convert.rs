@@ -132,9 +132,7 @@ fn channel_tf(sys: &StateSpace, i: usize, j: usize, rtol: f64) -> Result<Tf> {
 /// exact zeros).
 pub fn ss2tf(sys: &StateSpace) -> Result<TfMatrix> {
     if sys.m() == 0 || sys.p() == 0 {
-        return Err(ModelError::Unsupported(
-            "the model has no inputs or no outputs".into(),
-        ));
+        return Err(ModelError::NoChannels);
     }
     let mut rows = Vec::with_capacity(sys.p());
     for i in 0..sys.p() {
@@ -152,11 +150,11 @@ pub fn ss2tf(sys: &StateSpace) -> Result<TfMatrix> {
 /// C the numerator remainder after D = b₀/a₀ is taken out.
 pub fn tf2ss(tf: &Tf) -> Result<StateSpace> {
     if !tf.is_proper() {
-        return Err(ModelError::Unsupported(format!(
-            "an improper transfer function (numerator degree {} > denominator degree {}) has no state-space realisation",
-            tf.num().degree(),
-            tf.den().degree()
-        )));
+        return Err(ModelError::Improper {
+            entry: None,
+            num: tf.num().degree(),
+            den: tf.den().degree(),
+        });
     }
     let tf = tf.normalized();
     let den = tf.den().coeffs();
@@ -194,9 +192,11 @@ pub fn tfm2ss(g: &TfMatrix) -> Result<StateSpace> {
         let col: Vec<Tf> = (0..p).map(|i| g.get(i, j).normalized()).collect();
         for (i, tf) in col.iter().enumerate() {
             if !tf.is_proper() {
-                return Err(ModelError::Unsupported(format!(
-                    "entry ({i}, {j}) is improper: no state-space realisation"
-                )));
+                return Err(ModelError::Improper {
+                    entry: Some((i, j)),
+                    num: tf.num().degree(),
+                    den: tf.den().degree(),
+                });
             }
         }
         let mut distinct: Vec<Poly> = Vec::new();
@@ -254,7 +254,7 @@ pub fn tfm2ss(g: &TfMatrix) -> Result<StateSpace> {
             }
         });
     }
-    let sys = sys.ok_or_else(|| ModelError::Unsupported("empty transfer matrix".into()))?;
+    let sys = sys.ok_or(ModelError::EmptyTfMatrix)?;
     minreal(&sys, None)
 }
 

@@ -312,11 +312,11 @@ impl StateSpace {
     /// systems (m = p), SISO included.
     pub fn zeros(&self) -> Result<Vec<c64>> {
         if self.m() != self.p() {
-            return Err(ModelError::Unsupported(format!(
-                "transmission zeros are computed for square systems; this one has {} inputs and {} outputs",
-                self.m(),
-                self.p()
-            )));
+            return Err(ModelError::NotSquare {
+                what: "transmission zeros",
+                inputs: self.m(),
+                outputs: self.p(),
+            });
         }
         let sys = super::minreal(self, None)?;
         let (n, m) = (sys.n(), sys.m());

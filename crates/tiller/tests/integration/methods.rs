@@ -123,10 +123,20 @@ fn matched_keeps_dc_gain_and_maps_roots() {
         Domain::Continuous,
     )
     .unwrap();
-    assert!(matches!(
-        c2d(&mimo, 0.1, Method::Matched),
-        Err(ModelError::Unsupported(_))
-    ));
+    assert_eq!(
+        c2d(&mimo, 0.1, Method::Matched).unwrap_err(),
+        ModelError::NotSiso {
+            what: "matched pole-zero discretisation",
+            inputs: 2,
+            outputs: 1
+        }
+    );
+    assert_eq!(
+        tiller::discretize::d2c(&mimo, Method::Zoh)
+            .unwrap_err()
+            .to_string(),
+        "d2c needs a discrete-time model, got a continuous one"
+    );
 }
 
 #[test]
