@@ -8,3 +8,4 @@ mod check;
 mod common;
 mod golden;
 mod simulate;
+mod streaming;
