@@ -139,16 +139,31 @@ struct Row {
     note: String,
 }
 
-/// Runs the command.
-pub fn run(path: &Path) -> Result<Output, CliError> {
-    let doc = Doc::load(path)?;
+/// One `[expected]` entry: the published value and how to compare tiller's with it.
+struct Expectation {
+    /// The key in `[expected]`.
+    key: String,
+    /// tiller's key (`[expected.map]`, else the same) and the scale applied to its value.
+    src: String,
+    scale: f64,
+    /// Tolerances (`[expected.tolerance]`): |err| ≤ abs + rel |want|.
+    rel: f64,
+    abs: f64,
+    /// Added to tiller's value first (`[expected.offset]`).
+    offset: f64,
+    /// The published value.
+    want: Value,
+}
+
+/// The `[expected]` table with its `map`, `tolerance` and `offset` sub-tables.
+fn expectations(doc: &Doc) -> Result<Vec<Expectation>, CliError> {
     let exp = doc.table("expected")?.ok_or_else(|| {
         doc.err(
             "expected",
             "missing: the file has no [expected] table to check",
         )
     })?;
-    let expt = Table::new(&doc, "expected", exp);
+    let expt = Table::new(doc, "expected", exp);
     let sub = |name: &str| -> Result<BTreeMap<String, Node>, CliError> {
         Ok(expt
             .table(name)?
@@ -156,8 +171,7 @@ pub fn run(path: &Path) -> Result<Output, CliError> {
             .unwrap_or_default())
     };
     let (tol, offset, map) = (sub("tolerance")?, sub("offset")?, sub("map")?);
-    let got = computed(path, &doc)?;
-    let mut rows = Vec::new();
+    let mut out = Vec::new();
     for (key, want) in exp {
         if matches!(key.as_str(), "tolerance" | "offset" | "map") {
             continue;
@@ -165,7 +179,7 @@ pub fn run(path: &Path) -> Result<Output, CliError> {
         // Which tiller key, scaled how.
         let (src, scale) = match map.get(key) {
             Some(Node::Table(t)) => {
-                let tt = Table::new(&doc, &format!("expected.map.{key}"), t);
+                let tt = Table::new(doc, &format!("expected.map.{key}"), t);
                 tt.only(&["key", "scale"])?;
                 let Some(Node::Str(s)) = t.get("key") else {
                     return Err(tt.err("key", "missing: the tiller key to compare with"));
@@ -180,19 +194,10 @@ pub fn run(path: &Path) -> Result<Output, CliError> {
             }
             None => (key.clone(), 1.0),
         };
-        let Some(g) = got.get(&src) else {
-            rows.push(Row {
-                key: key.clone(),
-                status: "unchecked",
-                worst: None,
-                note: "not computed by tiller".into(),
-            });
-            continue;
-        };
         let (rel, abs) = match tol.get(key) {
             None => (1e-3, 1e-9),
             Some(Node::Table(t)) => {
-                let tt = Table::new(&doc, &format!("expected.tolerance.{key}"), t);
+                let tt = Table::new(doc, &format!("expected.tolerance.{key}"), t);
                 tt.only(&["rel", "abs"])?;
                 (
                     tt.number("rel")?.unwrap_or(1e-3),
@@ -206,81 +211,89 @@ pub fn run(path: &Path) -> Result<Output, CliError> {
                 ));
             }
         };
-        let off = match offset.get(key) {
+        let offset = match offset.get(key) {
             None => 0.0,
             Some(Node::Num(x)) => *x,
             Some(_) => return Err(doc.err(&format!("expected.offset.{key}"), "must be a number")),
         };
-        let wj = node_json(want);
-        let (mut ws, mut wv, mut gs, mut gv) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-        let numeric = flatten(&wj, &mut ws, &mut wv, 0).is_some();
-        if !numeric {
-            rows.push(Row {
-                key: key.clone(),
-                status: "unchecked",
-                worst: None,
-                note: "not a number or array of numbers".into(),
-            });
-            continue;
-        }
-        if flatten(g, &mut gs, &mut gv, 0).is_none() {
-            rows.push(Row {
-                key: key.clone(),
-                status: "miss",
-                worst: None,
-                note: format!("tiller's value is not numeric: {g}"),
-            });
-            continue;
-        }
-        // A scalar is the same as a one-element array.
-        let same_shape = ws == gs || (wv.len() == 1 && gv.len() == 1);
-        if !same_shape || wv.len() != gv.len() {
-            rows.push(Row {
-                key: key.clone(),
-                status: "miss",
-                worst: None,
-                note: format!("shape {ws:?}, tiller's is {gs:?}"),
-            });
-            continue;
-        }
-        let mut worst: f64 = 0.0;
-        let mut ok = true;
-        for (w, g) in wv.iter().zip(&gv) {
-            let g = scale * g + off;
-            let err = (g - w).abs();
-            if err.is_nan() || err > abs + rel * w.abs() {
-                ok = false;
-            }
-            worst = worst.max(if err.is_nan() { f64::INFINITY } else { err });
-        }
-        let mut note = format!("rel {rel:e}, abs {abs:e}");
-        if scale != 1.0 {
-            let _ = write!(note, "; {scale} x tiller's {src}");
-        } else if src != *key {
-            let _ = write!(note, "; tiller's {src}");
-        }
-        if off != 0.0 {
-            let _ = write!(note, "; offset {off}");
-        }
-        rows.push(Row {
+        out.push(Expectation {
             key: key.clone(),
-            status: if ok { "match" } else { "miss" },
-            worst: Some(worst),
-            note,
+            src,
+            scale,
+            rel,
+            abs,
+            offset,
+            want: node_json(want),
         });
     }
+    Ok(out)
+}
+
+/// tiller's value `got` (absent: not computed) against one expectation.
+fn compare(e: &Expectation, got: Option<&Value>) -> Row {
+    let row = |status, worst, note: String| Row {
+        key: e.key.clone(),
+        status,
+        worst,
+        note,
+    };
+    let Some(g) = got else {
+        return row("unchecked", None, "not computed by tiller".into());
+    };
+    let (mut ws, mut wv, mut gs, mut gv) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    if flatten(&e.want, &mut ws, &mut wv, 0).is_none() {
+        return row("unchecked", None, "not a number or array of numbers".into());
+    }
+    if flatten(g, &mut gs, &mut gv, 0).is_none() {
+        return row("miss", None, format!("tiller's value is not numeric: {g}"));
+    }
+    // A scalar is the same as a one-element array.
+    let same_shape = ws == gs || (wv.len() == 1 && gv.len() == 1);
+    if !same_shape || wv.len() != gv.len() {
+        return row("miss", None, format!("shape {ws:?}, tiller's is {gs:?}"));
+    }
+    let mut worst: f64 = 0.0;
+    let mut ok = true;
+    for (w, g) in wv.iter().zip(&gv) {
+        let g = e.scale * g + e.offset;
+        let err = (g - w).abs();
+        if err.is_nan() || err > e.abs + e.rel * w.abs() {
+            ok = false;
+        }
+        worst = worst.max(if err.is_nan() { f64::INFINITY } else { err });
+    }
+    let mut note = format!("rel {:e}, abs {:e}", e.rel, e.abs);
+    if e.scale != 1.0 {
+        let _ = write!(note, "; {} x tiller's {}", e.scale, e.src);
+    } else if e.src != e.key {
+        let _ = write!(note, "; tiller's {}", e.src);
+    }
+    if e.offset != 0.0 {
+        let _ = write!(note, "; offset {}", e.offset);
+    }
+    row(if ok { "match" } else { "miss" }, Some(worst), note)
+}
+
+/// Runs the command: the file's expectations, what tiller computes, the comparison.
+pub fn run(path: &Path) -> Result<Output, CliError> {
+    let doc = Doc::load(path)?;
+    let exps = expectations(&doc)?;
+    let got = computed(path, &doc)?;
+    let rows: Vec<Row> = exps.iter().map(|e| compare(e, got.get(&e.src))).collect();
+    Ok(report(&doc.file, &rows))
+}
+
+/// The comparison as a table and JSON.
+fn report(file: &str, rows: &[Row]) -> Output {
     let count = |s: &str| rows.iter().filter(|r| r.status == s).count();
     let (matched, missed, unchecked) = (count("match"), count("miss"), count("unchecked"));
-    let mut text = format!(
-        "{}: {matched} match, {missed} miss, {unchecked} unchecked\n\n",
-        doc.file
-    );
+    let mut text = format!("{file}: {matched} match, {missed} miss, {unchecked} unchecked\n\n");
     let _ = writeln!(
         text,
         "{:<22} {:<10} {:>12}  tolerance / note",
         "key", "status", "max |err|"
     );
-    for r in &rows {
+    for r in rows {
         let _ = writeln!(
             text,
             "{:<22} {:<10} {:>12}  {}",
@@ -290,13 +303,19 @@ pub fn run(path: &Path) -> Result<Output, CliError> {
             r.note
         );
     }
+    let keys = |s: &str| -> Vec<String> {
+        rows.iter()
+            .filter(|r| r.status == s)
+            .map(|r| r.key.clone())
+            .collect()
+    };
     let json = json!({
-        "file": doc.file,
+        "file": file,
         "matched": matched,
-        "missed": rows.iter().filter(|r| r.status == "miss").map(|r| r.key.clone()).collect::<Vec<_>>(),
-        "unchecked": rows.iter().filter(|r| r.status == "unchecked").map(|r| r.key.clone()).collect::<Vec<_>>(),
+        "missed": keys("miss"),
+        "unchecked": keys("unchecked"),
         "results": rows.iter().map(|r| json!({"key": r.key, "status": r.status, "max_abs_err": r.worst.map_or(Value::Null, out::num), "note": r.note})).collect::<Vec<_>>(),
     });
     // A miss is reported in the output; the binary exits 1 when `missed` is not empty.
-    Ok(Output { json, text })
+    Output { json, text }
 }
