@@ -36,6 +36,40 @@ struct Paths<'a> {
 }
 
 impl Paths<'_> {
+    /// Refuses, before any work, an output file that is the input file or that cannot be
+    /// written (a missing directory, a plot not ending in .png or .svg): a long run must
+    /// not end in an error it could have had at the start.
+    fn check(&self, input: &Path) -> Result<(), CliError> {
+        let same = |p: &Path| match (std::fs::canonicalize(p), std::fs::canonicalize(input)) {
+            (Ok(a), Ok(b)) => a == b,
+            _ => false,
+        };
+        for (option, p) in [("--csv", self.csv), ("--plot", self.plot)] {
+            let Some(p) = p else { continue };
+            if same(p) {
+                return Err(CliError::usage(format!(
+                    "{option} {}: is the input file (it would be overwritten)",
+                    p.display()
+                )));
+            }
+            if option == "--plot" {
+                crate::output::plot::check_extension(p)
+                    .map_err(|e| CliError::usage(format!("--plot {}: {e}", p.display())))?;
+            }
+            // A path that cannot be created is refused now; a probe leaves nothing behind.
+            let existed = p.exists();
+            std::fs::OpenOptions::new()
+                .append(true)
+                .create(true)
+                .open(p)
+                .map_err(|e| CliError::usage(format!("{option} {}: {e}", p.display())))?;
+            if !existed {
+                let _ = std::fs::remove_file(p);
+            }
+        }
+        Ok(())
+    }
+
     /// "wrote PATH" for each file written.
     fn wrote(&self, text: &mut String, gap: &str) {
         for p in [self.csv, self.plot].into_iter().flatten() {
@@ -56,6 +90,7 @@ pub fn run(
         csv: csv_path,
         plot: plot_path,
     };
+    paths.check(path)?;
     if doc.table("design")?.is_none() {
         return run_open_loop(&doc, paths);
     }

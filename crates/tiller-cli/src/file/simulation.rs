@@ -144,6 +144,12 @@ pub fn closed_loop(
         f => f,
     };
     let band = t.number("regulation_band")?.unwrap_or(0.02);
+    if !(band > 0.0 && band.is_finite()) {
+        return Err(t.err(
+            "regulation_band",
+            format!("must be positive (the |x_i| a settled state stays within), got {band}"),
+        ));
+    }
     let step = step_options(&t)?;
     let m = sys.m();
     let scenario = Scenario {

@@ -221,8 +221,25 @@ fn panels(tr: &Trace) -> usize {
     tr.dims.2 + 1 + usize::from(tr.nxhat > 0)
 }
 
+/// The plot file's format from its extension: an error unless it is .png or .svg.
+pub fn check_extension(path: &Path) -> Result<(), String> {
+    match path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .as_deref()
+    {
+        Some("png" | "svg") => Ok(()),
+        _ => Err("the plot file must end in .png or .svg".into()),
+    }
+}
+
 /// Writes the figure of `tr` to `path`: PNG for `.png`, SVG for `.svg`.
 pub fn plot(path: &Path, tr: &Trace, labels: &Labels) -> Result<(), String> {
+    check_extension(path)?;
+    // The backends report a path they cannot write as a debug dump: open it here first
+    // for a plain message.
+    std::fs::File::create(path).map_err(|e| e.to_string())?;
     register_font();
     let size = (1000u32, 260 * panels(tr) as u32 + 40);
     match path

@@ -154,6 +154,39 @@ fn simulate_bad_input() {
     let head = "[model]\ndomain = \"discrete\"\nts = 0.1\na = [[0.9, 0.1], [0.0, 0.8]]\nb = [[0.0], [1.0]]\nc = [[1.0, 0.0]]\n[design]\nkind = \"dlqt-i\"\nq = [1]\nr = [1]\n";
     fails("nosim.toml", head, &["simulate"], 2, "simulation: missing");
     fails(
+        "band.toml",
+        &format!("{head}[simulation]\nt_final = 1\nregulation_band = -1\n"),
+        &["simulate"],
+        2,
+        "simulation.regulation_band: must be positive (the |x_i| a settled state stays within), got -1",
+    );
+    // Output files are checked before the run: never the input file, never an unwritable
+    // path (with a plain message, not the plotting backend's debug dump).
+    let ok = format!("{head}[simulation]\nt_final = 1\n");
+    let input = bad("own_csv.toml", &ok);
+    let inp = input.to_str().unwrap();
+    let r = tiller(&["simulate", inp, "--csv", inp]);
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert_eq!(
+        r.stderr.trim(),
+        format!("error: --csv {inp}: is the input file (it would be overwritten)")
+    );
+    assert_eq!(
+        std::fs::read_to_string(&input).unwrap(),
+        ok,
+        "the input is untouched"
+    );
+    for option in ["--csv", "--plot"] {
+        let r = tiller(&["simulate", inp, option, "/nonexistent-dir/x.png"]);
+        assert_eq!(r.code, 2, "{}", r.stderr);
+        assert_eq!(
+            r.stderr.trim(),
+            format!(
+                "error: {option} /nonexistent-dir/x.png: No such file or directory (os error 2)"
+            )
+        );
+    }
+    fails(
         "tfinal.toml",
         &format!("{head}[simulation]\nt_final = -1\n"),
         &["simulate"],
