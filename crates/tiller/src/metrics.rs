@@ -61,13 +61,7 @@ impl StepInfoOptions {
 
 /// python-control's definitions (see [`StepConvention::PythonControl`]).
 fn step_info_pc(t: &[f64], y: &[f64], yf: f64, o: &StepInfoOptions) -> StepInfo {
-    let (pk, peak) = y
-        .iter()
-        .enumerate()
-        .fold((0, f64::NEG_INFINITY), |(i, m), (k, v)| {
-            if v.abs() > m { (k, v.abs()) } else { (i, m) }
-        });
-    let (peak, peak_time) = (peak, t[pk]);
+    let (peak, peak_time) = first_peak(t, y);
     if yf == 0.0 || !yf.is_finite() {
         return StepInfo {
             rise_time: None,
@@ -129,8 +123,20 @@ pub struct StepInfo {
     pub undershoot: f64,
     /// max |y|.
     pub peak: f64,
-    /// Sample time of the peak.
+    /// Time of the first sample where |y| reaches its maximum.
     pub peak_time: f64,
+}
+
+/// max |y| and the time of its first sample: on an exact plateau MATLAB and python-control
+/// both report where the maximum is first reached (a deadbeat step peaks at one sample).
+fn first_peak(t: &[f64], y: &[f64]) -> (f64, f64) {
+    let (pk, peak) = y
+        .iter()
+        .enumerate()
+        .fold((0, f64::NEG_INFINITY), |(i, m), (k, v)| {
+            if v.abs() > m { (k, v.abs()) } else { (i, m) }
+        });
+    (peak, t[pk])
 }
 
 /// First time `y` crosses `level` going from `y[0]`'s side, linearly interpolated.
@@ -174,12 +180,7 @@ pub fn step_info(
         return Some(step_info_pc(t, y, yf, o));
     }
     let delta = yf - y0;
-    let (pk, &peak) = y
-        .iter()
-        .enumerate()
-        .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))?;
-    let peak = peak.abs();
-    let peak_time = t[pk];
+    let (peak, peak_time) = first_peak(t, y);
     if delta == 0.0 || !delta.is_finite() {
         return Some(StepInfo {
             rise_time: None,
@@ -665,6 +666,21 @@ mod tests {
         // MATLAB's definitions interpolate, so they differ on the same samples.
         let m = step_info(&t, &y1, None, None, &StepInfoOptions::default()).unwrap();
         assert!((m.rise_time.unwrap() - 0.6).abs() > 1e-4);
+    }
+
+    #[test]
+    fn peak_time_is_the_first_sample_of_a_plateau() {
+        // A deadbeat step reaches 1 at t = 0.1 and stays there: MATLAB and python-control
+        // both give PeakTime 0.1, not the last sample (1.9).
+        let t: Vec<f64> = (0..20).map(|k| k as f64 * 0.1).collect();
+        let y: Vec<f64> = (0..20).map(|k| if k == 0 { 0.0 } else { 1.0 }).collect();
+        for o in [
+            StepInfoOptions::default(),
+            StepInfoOptions::python_control(),
+        ] {
+            let s = step_info(&t, &y, None, None, &o).unwrap();
+            assert_eq!((s.peak, s.peak_time), (1.0, 0.1), "{o:?}");
+        }
     }
 
     #[test]
