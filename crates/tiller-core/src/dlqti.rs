@@ -1,9 +1,10 @@
 //! DLQT-I: LQ tracking with integral action in incremental form (Ruscio's augmented
-//! model, the USV case study), with negative gains:
+//! model, the USV case study), with MATLAB's sign (Δu = −K x̃, K = [K₁ K₂]):
 //!
-//! u(k) = u(k−1) + K₁ (x(k) − x(k−1)) + K₂ (y(k−1) − r(k)),  y = C x,
+//! u(k) = u(k−1) − K₁ (x(k) − x(k−1)) − K₂ (y(k−1) − r(k)),  y = C x,
 //!
-//! zero x(−1), y(−1), u(−1). The measurement is the full state x.
+//! zero x(−1), y(−1), u(−1). The measurement is the full state x. The USV thesis prints
+//! the negated gains (its Δu = K x̃); the control is the same.
 
 use crate::layout::{Layout, dot, load};
 use crate::{Controller, Real};
@@ -23,9 +24,9 @@ const fn layout(n: usize, m: usize, p: usize) -> Layout<5> {
 /// ```
 /// use tiller_core::{Controller, Dlqti};
 /// let mut c = Dlqti::new(1, 1, 1, [0.0f32; 5]).unwrap();
-/// c.load(&[-2.0], &[-0.5], &[1.0]).unwrap();
+/// c.load(&[2.0], &[0.5], &[1.0]).unwrap();
 /// let mut u = [0.0f32];
-/// c.step(&[0.0], &[1.0], &mut u); // u = 0 + K1 (0 − 0) + K2 (0 − 1)
+/// c.step(&[0.0], &[1.0], &mut u); // u = 0 − K1 (0 − 0) − K2 (0 − 1)
 /// assert_eq!(u, [0.5]);
 /// ```
 #[derive(Clone, Debug)]
@@ -97,13 +98,13 @@ impl<R: Real, S: AsRef<[R]> + AsMut<[R]>> Controller<R> for Dlqti<R, S> {
             let mut acc = uprev[i];
             let k1 = &blk(K1)[i * n..(i + 1) * n];
             for j in 0..n {
-                acc += k1[j] * (x[j] - xprev[j]);
+                acc -= k1[j] * (x[j] - xprev[j]);
             }
             let k2 = &blk(K2)[i * p..(i + 1) * p];
             for (j, rj) in r.iter().enumerate() {
                 // y(k−1) = C x(k−1)
                 let yprev = dot(&blk(C)[j * n..(j + 1) * n], xprev);
-                acc += k2[j] * (yprev - *rj);
+                acc -= k2[j] * (yprev - *rj);
             }
             u[i] = acc;
         }

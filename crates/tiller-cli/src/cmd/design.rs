@@ -240,12 +240,12 @@ fn dlqt_i(sys: &StateSpace, q: Mat<f64>, r: Mat<f64>) -> Result<Parts, tiller::D
         Item::Mat("p", "P~ (Riccati solution)", d.p),
         Item::Mat(
             "k",
-            "K = [K1 K2] (negative convention, du = K [dx; y(k-1) - r])",
+            "K = [K1 K2] (du = -K [dx; y(k-1) - r]; the thesis prints -K)",
             d.k,
         ),
         Item::Mat("k1", "K1", d.k1),
         Item::Mat("k2", "K2", d.k2),
-        Item::Poles("poles", "closed-loop poles eig(A~ + B~K)", d.poles),
+        Item::Poles("poles", "closed-loop poles eig(A~ - B~K)", d.poles),
     ];
     Ok((
         items,

@@ -1,8 +1,9 @@
 //! Tracking with integral action.
 //!
 //! - [`dlqt_i`]: Ruscio's DLQT-I as in the USV case study: Ã = [[A_d, 0], [C_d, I]],
-//!   B̃ = [[B_d], [0]], C̃ = [C_d I], Q̃ = C̃ᵀ Q C̃, K = −(R + B̃ᵀP̃B̃)⁻¹B̃ᵀP̃Ã (negative gains),
-//!   law u(k) = u(k−1) + K₁(x(k) − x(k−1)) + K₂(y(k−1) − r(k)).
+//!   B̃ = [[B_d], [0]], C̃ = [C_d I], Q̃ = C̃ᵀ Q C̃, K = (R + B̃ᵀP̃B̃)⁻¹B̃ᵀP̃Ã (MATLAB's
+//!   `dlqr` of the augmented model: Δu = −K x̃), law u(k) = u(k−1) − K₁(x(k) − x(k−1))
+//!   − K₂(y(k−1) − r(k)). The thesis prints −K (its Δu = K x̃).
 //! - [`lqi`]: MATLAB's `lqi`: the integrator ẋ_i = r − y (continuous) or
 //!   x_i(k+1) = x_i(k) + T_s (r(k) − y(k)) (discrete), u = −K [x; x_i].
 
@@ -28,13 +29,13 @@ pub struct Dlqti {
     pub q_aug: Mat<f64>,
     /// P̃.
     pub p: Mat<f64>,
-    /// K = [K₁ K₂] (negative sign convention).
+    /// K = [K₁ K₂], Δu = −K x̃ (MATLAB's sign; the thesis prints −K).
     pub k: Mat<f64>,
     /// K₁ (m×n), on x(k) − x(k−1).
     pub k1: Mat<f64>,
     /// K₂ (m×p), on y(k−1) − r(k).
     pub k2: Mat<f64>,
-    /// Closed-loop poles eig(Ã + B̃K).
+    /// Closed-loop poles eig(Ã − B̃K).
     pub poles: Vec<c64>,
     /// C_d, kept for the runtime.
     pub c: Mat<f64>,
@@ -67,7 +68,7 @@ pub fn dlqt_i(sys: &StateSpace, q: MatRef<f64>, r: MatRef<f64>) -> Result<Dlqti>
         &Problem::new(a_aug.as_ref(), b_aug.as_ref(), q_aug.as_ref(), r),
         &Options::default(),
     )?;
-    let k = -&s.k;
+    let k = s.k;
     Ok(Dlqti {
         k1: cols(k.as_ref(), 0, n),
         k2: cols(k.as_ref(), n, p),

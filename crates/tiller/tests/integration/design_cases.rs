@@ -196,9 +196,12 @@ fn usv_dlqt_i_both_models() {
             ]),
         ),
     ];
-    for (xg, p, k) in cases {
+    for (xg, p, k_thesis) in cases {
         let sys = usv(xg);
         let t = dlqt_i(&sys, i3.as_ref(), i3.as_ref()).unwrap();
+        // The thesis prints its gains negative (Δu = K x̃); tiller's follow MATLAB
+        // (Δu = −K x̃).
+        let k = -&k_thesis;
         // P̃ is printed with one decimal (the thesis's "x 1e3" scaling aside, the values are P̃).
         close("P~", t.p.as_ref(), &p, 0.0, 0.05 + 1e-9);
         close("K", t.k.as_ref(), &k, 1e-3, 5e-4);
