@@ -33,13 +33,13 @@ enum Command {
         /// Model file.
         file: PathBuf,
         /// Sample time in seconds.
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         ts: f64,
         /// zoh, foh, tustin, euler, backward or matched.
         #[arg(long, default_value = "zoh")]
         method: String,
         /// Tustin prewarp frequency in rad/s.
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         prewarp: Option<f64>,
     },
     /// Convert a discrete model to continuous time.
@@ -50,7 +50,7 @@ enum Command {
         #[arg(long, default_value = "zoh")]
         method: String,
         /// Tustin prewarp frequency in rad/s.
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         prewarp: Option<f64>,
     },
     /// Transfer matrix of a model (exact per channel).
@@ -120,7 +120,7 @@ enum Command {
         #[arg(long)]
         only: Option<String>,
         /// Seconds of repetitions per workload size (at least 5 repetitions are timed).
-        #[arg(long, default_value_t = 1.0)]
+        #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
         budget: f64,
     },
 }
@@ -180,11 +180,35 @@ fn run(cli: &Cli) -> Result<Output, CliError> {
     }
 }
 
+/// Every `warnings` list of a command's JSON (a Riccati report's symmetrised Q, ...),
+/// printed on stderr: stdout holds only the tables or the one JSON object.
+fn warnings(v: &serde_json::Value, out: &mut Vec<String>) {
+    match v {
+        serde_json::Value::Object(o) => {
+            for (k, x) in o {
+                match (k.as_str(), x) {
+                    ("warnings", serde_json::Value::Array(ws)) => {
+                        out.extend(ws.iter().filter_map(|w| w.as_str().map(String::from)));
+                    }
+                    _ => warnings(x, out),
+                }
+            }
+        }
+        serde_json::Value::Array(a) => a.iter().for_each(|x| warnings(x, out)),
+        _ => {}
+    }
+}
+
 fn main() {
     faer::set_global_parallelism(faer::Par::Seq);
     let cli = Cli::parse();
     let code = match run(&cli) {
         Ok(out) => {
+            let mut ws = Vec::new();
+            warnings(&out.json, &mut ws);
+            for w in ws {
+                eprintln!("warning: {w}");
+            }
             let mut so = std::io::stdout().lock();
             let r = if cli.json {
                 writeln!(so, "{}", out.json)

@@ -29,8 +29,8 @@ pub enum ModelError {
         /// The offending value.
         value: f64,
     },
-    /// A sample time that is zero, negative or not finite.
-    #[error("sample time must be positive and finite, got {0}")]
+    /// A sample time that is zero, negative, subnormal or not finite.
+    #[error("sample time must be positive, finite and not subnormal, got {}", crate::lti::Short(*.0))]
     BadSampleTime(f64),
     /// Two models that live in different time domains were combined.
     #[error("cannot combine {left} and {right} models")]
@@ -52,6 +52,19 @@ pub enum ModelError {
         got: usize,
         /// Dimension they must match.
         expected: usize,
+    },
+    /// A square model whose transfer matrix is singular for every s: its zeros are not
+    /// isolated points (python-control reports none; MATLAB's `tzero` an empty list).
+    #[error(
+        "the transfer matrix has normal rank {rank} < min(p, m) = {size}: it is singular for every {var}, so the zeros are not isolated"
+    )]
+    RankDeficient {
+        /// The normal rank (rank of G at a generic point).
+        rank: usize,
+        /// min(p, m).
+        size: usize,
+        /// `s` or `z`.
+        var: &'static str,
     },
     /// An operation defined for square models (m = p) on a non-square one.
     #[error(
@@ -517,8 +530,8 @@ pub enum SimError {
         /// The function asked.
         what: &'static str,
     },
-    /// A sample time that is zero, negative or not finite.
-    #[error("the sample time must be positive and finite, got {0}")]
+    /// A sample time that is zero, negative, subnormal or not finite.
+    #[error("the sample time must be positive, finite and not subnormal, got {}", crate::lti::Short(*.0))]
     BadSampleTime(f64),
     /// A plant with D ≠ 0 under a controller whose u(k) reads y(k).
     #[error(

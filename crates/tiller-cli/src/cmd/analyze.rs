@@ -20,11 +20,18 @@ pub fn run(path: &Path) -> Result<Output, CliError> {
     let num = |e| CliError::at(&doc.file, "model", e);
     let poles = sys.poles().map_err(num)?;
     let dc = sys.dcgain();
+    let normal_rank = sys.normal_rank().map_err(num)?;
+    // A rank-deficient square model has no isolated zeros: reported as none, with the
+    // rank, as python-control does, rather than as a failure.
     let zeros = if sys.m() == sys.p() {
-        Some(sys.zeros().map_err(num)?)
+        match sys.zeros() {
+            Err(tiller::ModelError::RankDeficient { .. }) => Some(vec![]),
+            z => Some(z.map_err(num)?),
+        }
     } else {
         None
     };
+    let size = sys.m().min(sys.p());
     let cr = ctrb_rank(&sys, None).map_err(num)?;
     let or = obsv_rank(&sys, None).map_err(num)?;
     let stable = sys.is_stable().map_err(num)?;
@@ -39,6 +46,7 @@ pub fn run(path: &Path) -> Result<Output, CliError> {
         "poles": out::complexes(&poles),
         "zeros": zeros.as_ref().map_or(serde_json::Value::Null, |z| out::complexes(z)),
         "dcgain": dc.as_ref().map_or(serde_json::Value::Null, |g| out::mat(g.as_ref())),
+        "normal_rank": normal_rank,
         "ctrb_rank": cr,
         "obsv_rank": or,
         "stable": stable,
@@ -85,6 +93,12 @@ pub fn run(path: &Path) -> Result<Output, CliError> {
                     .map(|&x| out::fmt_complex(x))
                     .collect::<Vec<_>>()
                     .join(", ")
+            );
+        }
+        Some(_) if normal_rank < size => {
+            let _ = writeln!(
+                t,
+                "\nzeros: none (normal rank {normal_rank} < min(p, m) = {size}: the transfer matrix is singular everywhere)"
             );
         }
         Some(_) => {

@@ -87,9 +87,10 @@ fn tf_text(g: &TfMatrix) -> String {
 /// `tiller c2d FILE --ts T --method M`. A file with `discretize` is discretised again from
 /// its continuous model with the options given here.
 pub fn run_c2d(path: &Path, ts: f64, method: Method) -> Result<Output, CliError> {
-    if !(ts.is_finite() && ts > 0.0) {
+    if !tiller::lti::valid_ts(ts) {
         return Err(CliError::usage(format!(
-            "--ts: must be positive and finite, got {ts}"
+            "--ts: {}",
+            crate::file::ts_message(ts)
         )));
     }
     let doc = Doc::load(path)?;

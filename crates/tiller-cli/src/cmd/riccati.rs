@@ -113,9 +113,8 @@ pub fn report_text(t: &mut String, r: &Report) {
         out::fmt_num(r.rcond),
         if r.refined { "   (Newton-refined)" } else { "" }
     );
-    for w in &r.warnings {
-        let _ = writeln!(t, "warning: {w}");
-    }
+    // Warnings go to stderr (the binary prints every `warnings` entry of the JSON there),
+    // so that neither the tables nor `--json` carry them on stdout.
 }
 
 fn explain_json(s: &LaubSteps) -> Value {

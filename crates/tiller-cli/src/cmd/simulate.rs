@@ -23,7 +23,7 @@ use serde_json::{Value, json};
 use std::fmt::Write as _;
 use std::path::Path;
 use tiller::design::Runtime;
-use tiller::lti::StateSpace;
+use tiller::lti::{Short, StateSpace};
 use tiller::sim::ode::Integrator;
 use tiller::sim::{MonteCarlo, Outcome, PassThrough, Plant, Trace, simulate};
 use tiller_core::Controller as _;
@@ -274,8 +274,10 @@ fn report_closed_loop(
     let mut text = designed.text(&doc.file);
     let _ = writeln!(
         text,
-        "\n{}: {} loop, {n_steps} samples of Ts = {ts} s (t = k Ts), n = {n}, m = {m}, p = {p}",
-        doc.file, designed.kind
+        "\n{}: {} loop, {n_steps} samples of Ts = {} s (t = k Ts), n = {n}, m = {m}, p = {p}",
+        doc.file,
+        designed.kind,
+        Short(ts)
     );
     report::indices_table(&mut text, &idx, p.max(m));
     let (step, regulation) = (run.is_step(p), run.is_regulation());
@@ -332,7 +334,10 @@ fn report_closed_loop(
 fn run_open_loop(doc: &Doc, paths: Paths) -> Result<Output, CliError> {
     let spec = crate::file::parse_model(doc)?;
     let run = simulation::open_loop(doc, &spec)?;
-    let (tr, outcome) = open_loop_trace(doc, &spec, &run)?;
+    if run.per_input {
+        return run_step_per_input(doc, &spec, &run, paths);
+    }
+    let (tr, outcome) = open_loop_trace(doc, &spec, &run, &run.scenario)?;
     if let Some(pp) = paths.csv {
         report::write_csv(pp, &tr)?;
     }
@@ -353,10 +358,11 @@ fn open_loop_trace(
     doc: &Doc,
     spec: &ModelSpec,
     run: &OpenLoopRun,
+    sc: &tiller::sim::Scenario,
 ) -> Result<(Trace, Outcome), CliError> {
     let sys = &run.sys;
     let (m, p) = (sys.m(), sys.p());
-    let n_steps = run.scenario.n_steps;
+    let n_steps = sc.n_steps;
     let bytes = tiller::signal::trace_bytes((run.np, m, p, m), 0, n_steps);
     if bytes > TRACE_BUDGET {
         return Err(doc.err(
@@ -370,7 +376,6 @@ fn open_loop_trace(
     }
     let mut tr = Trace::with_capacity((run.np, m, p, 0), n_steps);
     let sim_err = |e| CliError::at(&doc.file, "simulation", e);
-    let sc = &run.scenario;
     if spec.nonlinear.is_none() && sc.noise.is_none() {
         let outcome =
             tiller::sim::lsim_with(sys, &sc.refs, &sc.x0, n_steps, &mut tr).map_err(sim_err)?;
@@ -386,6 +391,70 @@ fn open_loop_trace(
     Ok((tr, outcome))
 }
 
+/// `step = true`: MATLAB's `step`, a unit step on each input in turn from rest, its
+/// metrics and final values outputs × inputs (`[i][j]`: output i, step on input j).
+fn run_step_per_input(
+    doc: &Doc,
+    spec: &ModelSpec,
+    run: &OpenLoopRun,
+    paths: Paths,
+) -> Result<Output, CliError> {
+    let m = run.sys.m();
+    let mut runs = Vec::with_capacity(m);
+    for j in 0..m {
+        let (tr, outcome) = open_loop_trace(doc, spec, run, &run.step_on(j))?;
+        if let Some(k) = outcome.diverged_at {
+            let what = format!("the step on input {j}: the state or output");
+            return Err(report::diverged(&doc.file, k, run.ts, &what, None));
+        }
+        runs.push(tr);
+    }
+    let names = report::step_grid_names(&run.sys);
+    let grid = report::step_grid(&runs);
+    if let Some(pp) = paths.csv {
+        report::write_step_csv(pp, &grid, m)?;
+    }
+    if let Some(pp) = paths.plot {
+        let title = format!("{} (step, one input at a time)", doc.file);
+        let labels = Labels {
+            title: &title,
+            outputs: &names,
+            inputs: &[],
+        };
+        report::write_plot(pp, &grid, &labels)?;
+    }
+    let (n, p) = (run.sys.n(), run.sys.p());
+    let (n_steps, ts) = (run.scenario.n_steps, run.ts);
+    let mut text = format!(
+        "{}: step (MATLAB's step: a unit step on each input in turn, from rest), {n_steps} samples of Ts = {} s (t = k Ts), n = {n}, m = {m}, p = {p}{}\n",
+        doc.file,
+        Short(ts),
+        if run.noisy { ", with noise" } else { "" }
+    );
+    let mut info = vec![vec![Value::Null; m]; p];
+    let mut y_final = vec![vec![0.0; m]; p];
+    for (j, tr) in runs.iter().enumerate() {
+        let _ = write!(text, "\nstep on input {}", run.sys.input_names()[j]);
+        let col = report::step_table(&mut text, tr, &run.step, None);
+        for i in 0..p {
+            info[i][j] = col[i].clone();
+            y_final[i][j] = tr.y[(n_steps - 1) * p + i];
+        }
+    }
+    let json = json!({
+        "n_steps": n_steps,
+        "ts": ts,
+        "open_loop": true,
+        "step": "per-input",
+        "nonlinear": spec.nonlinear.is_some(),
+        "noise": run.noisy,
+        "y_final": y_final.iter().map(|r| crate::output::vec(r)).collect::<Vec<_>>(),
+        "step_info": info,
+    });
+    paths.wrote(&mut text, "");
+    Ok(Output { json, text })
+}
+
 /// The open loop's report: the final outputs and, for a step input, step metrics.
 fn report_open_loop(
     doc: &Doc,
@@ -398,8 +467,9 @@ fn report_open_loop(
     let (n_steps, ts) = (run.scenario.n_steps, run.ts);
     let y_final: Vec<f64> = (0..p).map(|i| tr.y[(n_steps - 1) * p + i]).collect();
     let mut text = format!(
-        "{}: open loop, {n_steps} samples of Ts = {ts} s (t = k Ts), n = {n}, m = {m}, p = {p}{}{}\n",
+        "{}: open loop, {n_steps} samples of Ts = {} s (t = k Ts), n = {n}, m = {m}, p = {p}{}{}\n",
         doc.file,
+        Short(ts),
         if spec.nonlinear.is_some() {
             ", nonlinear plant (RK4, 10 steps per sample)"
         } else {
@@ -420,6 +490,7 @@ fn report_open_loop(
         "n_steps": n_steps,
         "ts": ts,
         "open_loop": true,
+        "step": if run.is_step() { "inputs" } else { "none" },
         "nonlinear": spec.nonlinear.is_some(),
         "noise": run.noisy,
         "y_final": crate::output::vec(&y_final),

@@ -79,6 +79,12 @@ pub fn parse_design(
             )
         })
     };
+    // An input weight or noise covariance the solvers invert: refused here, naming its key.
+    let need_r = |k: &str, size: usize| -> Result<Mat<f64>, CliError> {
+        let w = need(k, size)?;
+        positive_definite(&t, k, &w)?;
+        Ok(w)
+    };
     let domain =
         |want_discrete: bool, other: &str| domain_check(&t, kind, discrete, want_discrete, other);
     match kind {
@@ -88,7 +94,7 @@ pub fn parse_design(
                 "dlqr" => domain(true, "lqr")?,
                 _ => domain(false, "dlqr")?,
             }
-            let (q, r) = (need("q", n)?, need("r", m)?);
+            let (q, r) = (need("q", n)?, need_r("r", m)?);
             let s = t.matrix("s")?;
             if let Some(s) = &s
                 && (s.nrows() != n || s.ncols() != m)
@@ -130,7 +136,7 @@ pub fn parse_design(
                 }
             }
             let na = n + p;
-            let (q_lq, r_lq) = (need("q_lq", na)?, need("r_lq", m)?);
+            let (q_lq, r_lq) = (need("q_lq", na)?, need_r("r_lq", m)?);
             let q_kf = match t.get("q_kf") {
                 None => None,
                 Some(Node::Str(s)) if s.replace(' ', "") == "ca'ca" => None,
@@ -142,7 +148,7 @@ pub fn parse_design(
                 }
                 Some(_) => Some(need("q_kf", na)?),
             };
-            let r_kf = need("r_kf", p)?;
+            let r_kf = need_r("r_kf", p)?;
             Ok((
                 "lqg",
                 DesignSpec::Lqg {
@@ -156,12 +162,12 @@ pub fn parse_design(
         "dlqt-i" => {
             t.only(&["kind", "q", "r"])?;
             domain(true, "lqi")?;
-            let (q, r) = (need("q", p)?, need("r", m)?);
+            let (q, r) = (need("q", p)?, need_r("r", m)?);
             Ok(("dlqt-i", DesignSpec::Dlqti { q, r }))
         }
         "lqi" => {
             t.only(&["kind", "q", "r"])?;
-            let (q, r) = (need("q", n + p)?, need("r", m)?);
+            let (q, r) = (need("q", n + p)?, need_r("r", m)?);
             Ok(("lqi", DesignSpec::Lqi { q, r }))
         }
         other => Err(t.err(
@@ -205,6 +211,28 @@ fn domain_check(
     ))
 }
 
+/// A weight the Riccati solvers need positive definite (R, the measurement-noise
+/// covariance): its symmetric part's smallest eigenvalue must be positive, else an error
+/// at `key` giving it.
+fn positive_definite(t: &Table, key: &str, w: &Mat<f64>) -> Result<(), CliError> {
+    let sym = Mat::from_fn(w.nrows(), w.ncols(), |i, j| 0.5 * (w[(i, j)] + w[(j, i)]));
+    let low = sym
+        .self_adjoint_eigenvalues(faer::Side::Lower)
+        .ok()
+        .and_then(|e| e.into_iter().reduce(f64::min));
+    match low {
+        Some(l) if l > 0.0 => Ok(()),
+        Some(l) => Err(t.err(
+            key,
+            format!(
+                "is not positive definite (smallest eigenvalue {}): the solvers need R = R' > 0",
+                tiller::lti::Short(l)
+            ),
+        )),
+        None => Err(t.err(key, "is not positive definite (its eigenvalues failed)")),
+    }
+}
+
 /// Kalman noise weights: `qn`/`rn` in `[design]`, else the `[model.noise]` variances.
 fn noise_weights(
     t: &Table,
@@ -225,7 +253,10 @@ fn noise_weights(
         },
     };
     let rn = match t.weight("rn", p)? {
-        Some(r) => r,
+        Some(r) => {
+            positive_definite(t, "rn", &r)?;
+            r
+        }
         None => match &spec.noise {
             Some(super::Noise { v: Some(v), .. }) if v.nrows() == p => v.clone(),
             _ => {

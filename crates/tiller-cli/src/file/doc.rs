@@ -25,6 +25,65 @@ pub enum Node {
     Table(BTreeMap<String, Node>),
 }
 
+/// JSON is read straight into nodes so that a key given twice in one object is an error,
+/// as it is in TOML (serde_json's own maps keep the last silently).
+impl<'de> serde::Deserialize<'de> for Node {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Node, D::Error> {
+        d.deserialize_any(NodeVisitor)
+    }
+}
+
+struct NodeVisitor;
+
+impl<'de> serde::de::Visitor<'de> for NodeVisitor {
+    type Value = Node;
+
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("a JSON value")
+    }
+    fn visit_unit<E>(self) -> Result<Node, E> {
+        Ok(Node::Null)
+    }
+    fn visit_bool<E>(self, b: bool) -> Result<Node, E> {
+        Ok(Node::Bool(b))
+    }
+    fn visit_i64<E>(self, v: i64) -> Result<Node, E> {
+        Ok(Node::Num(v as f64))
+    }
+    fn visit_u64<E>(self, v: u64) -> Result<Node, E> {
+        Ok(Node::Num(v as f64))
+    }
+    fn visit_f64<E>(self, v: f64) -> Result<Node, E> {
+        Ok(Node::Num(v))
+    }
+    fn visit_str<E>(self, s: &str) -> Result<Node, E> {
+        Ok(Node::Str(s.to_string()))
+    }
+    fn visit_string<E>(self, s: String) -> Result<Node, E> {
+        Ok(Node::Str(s))
+    }
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<Node, A::Error> {
+        let mut out = Vec::new();
+        while let Some(v) = seq.next_element::<Node>()? {
+            out.push(v);
+        }
+        Ok(Node::Arr(out))
+    }
+    fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<Node, A::Error> {
+        let mut out = BTreeMap::new();
+        while let Some(k) = map.next_key::<String>()? {
+            if out.contains_key(&k) {
+                return Err(serde::de::Error::custom(format!(
+                    "the key \"{k}\" is given twice in one object"
+                )));
+            }
+            let v = map.next_value::<Node>()?;
+            out.insert(k, v);
+        }
+        Ok(Node::Table(out))
+    }
+}
+
 impl Node {
     fn from_toml(v: toml::Value) -> Node {
         match v {
@@ -37,21 +96,6 @@ impl Node {
             toml::Value::Table(t) => Node::Table(
                 t.into_iter()
                     .map(|(k, v)| (k, Node::from_toml(v)))
-                    .collect(),
-            ),
-        }
-    }
-
-    fn from_json(v: serde_json::Value) -> Node {
-        match v {
-            serde_json::Value::Null => Node::Null,
-            serde_json::Value::Bool(b) => Node::Bool(b),
-            serde_json::Value::Number(n) => Node::Num(n.as_f64().unwrap_or(f64::NAN)),
-            serde_json::Value::String(s) => Node::Str(s),
-            serde_json::Value::Array(a) => Node::Arr(a.into_iter().map(Node::from_json).collect()),
-            serde_json::Value::Object(o) => Node::Table(
-                o.into_iter()
-                    .map(|(k, v)| (k, Node::from_json(v)))
                     .collect(),
             ),
         }
@@ -96,9 +140,8 @@ impl Doc {
     /// Parses text as TOML or JSON.
     pub fn parse(file: &str, text: &str, json: bool) -> Result<Doc, CliError> {
         let root = if json {
-            let v: serde_json::Value = serde_json::from_str(text)
-                .map_err(|e| CliError::input(file, "", format!("invalid JSON: {e}")))?;
-            Node::from_json(v)
+            serde_json::from_str::<Node>(text)
+                .map_err(|e| CliError::input(file, "", format!("invalid JSON: {e}")))?
         } else {
             let t: toml::Table = toml::from_str(text).map_err(|e| {
                 CliError::input(
@@ -217,6 +260,14 @@ impl<'a> Table<'a> {
         }
     }
 
+    /// A sample time in seconds: positive and not subnormal ([`tiller::lti::valid_ts`]).
+    pub fn sample_time(&self, k: &str) -> Result<Option<f64>, CliError> {
+        match self.number(k)? {
+            Some(x) if !tiller::lti::valid_ts(x) => Err(self.err(k, ts_message(x))),
+            v => Ok(v),
+        }
+    }
+
     /// A string.
     pub fn string(&self, k: &str) -> Result<Option<&'a str>, CliError> {
         match self.get(k) {
@@ -322,6 +373,17 @@ impl<'a> Table<'a> {
             Some(Node::Table(t)) => Ok(Some(Table::new(self.doc, &self.key(k), t))),
             Some(other) => Err(self.err(k, format!("must be a table, not {}", other.type_name()))),
         }
+    }
+}
+
+/// Why `x` is not a sample time.
+pub fn ts_message(x: f64) -> String {
+    if x > 0.0 && x.is_finite() {
+        format!(
+            "must be a positive sample time, got {x:e}, a subnormal number (its precision is lost and 1/Ts overflows)"
+        )
+    } else {
+        format!("must be positive, got {}", tiller::lti::Short(x))
     }
 }
 

@@ -9,7 +9,7 @@ use tiller::Mat;
 use tiller::lti::{Domain, StateSpace, Tf, TfMatrix};
 
 pub(super) fn parse_domain(t: &Table) -> Result<Domain, CliError> {
-    let ts = t.number("ts")?;
+    let ts = t.sample_time("ts")?;
     match t.string("domain")? {
         Some("continuous") => match ts {
             Some(_) => Err(t.err(
@@ -20,7 +20,6 @@ pub(super) fn parse_domain(t: &Table) -> Result<Domain, CliError> {
         },
         Some("discrete") => match ts {
             None => Err(t.err("ts", "missing: a discrete model needs its sample time")),
-            Some(x) if x <= 0.0 => Err(t.err("ts", format!("must be positive, got {x}"))),
             Some(x) => Ok(Domain::Discrete(x)),
         },
         Some(other) => Err(t.err(
@@ -30,7 +29,6 @@ pub(super) fn parse_domain(t: &Table) -> Result<Domain, CliError> {
         // Like MATLAB's ss(A, B, C, D[, Ts]): a sample time makes the model discrete.
         None => match ts {
             None => Ok(Domain::Continuous),
-            Some(x) if x <= 0.0 => Err(t.err("ts", format!("must be positive, got {x}"))),
             Some(x) => Ok(Domain::Discrete(x)),
         },
     }
@@ -60,6 +58,13 @@ pub(super) fn shape_err(
 pub(super) fn parse_ss(t: &Table) -> Result<(Model, Option<Mat<f64>>), CliError> {
     let domain = parse_domain(t)?;
     let a = t.matrix("a")?.ok_or_else(|| t.err("a", "missing"))?;
+    // `[]` and `[[]]` alike: no states. A static gain is a transfer function.
+    if a.nrows() == 0 || a.ncols() == 0 {
+        return Err(t.err(
+            "a",
+            "is empty: a state-space model needs at least one state (a static gain k is num = [k], den = [1])",
+        ));
+    }
     let n = a.nrows();
     if a.ncols() != n {
         return Err(t.err(
@@ -75,6 +80,9 @@ pub(super) fn parse_ss(t: &Table) -> Result<(Model, Option<Mat<f64>>), CliError>
         ));
     }
     let m = b.ncols();
+    if m == 0 {
+        return Err(t.err("b", "has no columns: the model needs at least one input"));
+    }
     let c = t.matrix("c")?.unwrap_or_else(|| Mat::identity(n, n));
     if c.ncols() != n {
         return Err(t.err(
@@ -86,6 +94,9 @@ pub(super) fn parse_ss(t: &Table) -> Result<(Model, Option<Mat<f64>>), CliError>
         ));
     }
     let p = c.nrows();
+    if p == 0 {
+        return Err(t.err("c", "has no rows: the model needs at least one output"));
+    }
     let d = t.matrix("d")?.unwrap_or_else(|| Mat::zeros(p, m));
     shape_err(t, "d", &d, p, m, "outputs x inputs, from c and b")?;
     let g = t.matrix("g")?;

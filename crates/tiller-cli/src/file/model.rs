@@ -140,11 +140,8 @@ pub fn parse_model(doc: &Doc) -> Result<ModelSpec, CliError> {
                 return Err(t.err("discretize", "the model is already discrete"));
             }
             let ts = dt
-                .number("ts")?
+                .sample_time("ts")?
                 .ok_or_else(|| dt.err("ts", "missing: discretize needs a sample time"))?;
-            if ts <= 0.0 {
-                return Err(dt.err("ts", format!("must be positive, got {ts}")));
-            }
             let method = parse_method(&dt, "method", dt.string("method")?.unwrap_or("zoh"))?;
             let method =
                 with_prewarp(method, dt.number("prewarp")?).map_err(|m| dt.err("prewarp", m))?;

@@ -5,6 +5,7 @@
 use super::{Doc, Node, Table};
 use crate::error::CliError;
 use std::path::Path;
+use tiller::lti::Short;
 use tiller::metrics::StepInfoOptions;
 use tiller::sim::{Limits, Noise, Profile};
 
@@ -31,6 +32,7 @@ pub const OPEN_KEYS: &[&str] = &[
     "t_final",
     "inputs",
     "inputs_csv",
+    "step",
     "initial_state",
     "ts",
     "step_info",
@@ -43,7 +45,10 @@ pub fn count(t: &Table, k: &str) -> Result<Option<u64>, CliError> {
     match t.number(k)? {
         None => Ok(None),
         Some(v) if v >= 0.0 && v.fract() == 0.0 && v < 9.0e15 => Ok(Some(v as u64)),
-        Some(v) => Err(t.err(k, format!("must be a non-negative integer, got {v}"))),
+        Some(v) => Err(t.err(
+            k,
+            format!("must be a non-negative integer, got {}", Short(v)),
+        )),
     }
 }
 
@@ -191,7 +196,10 @@ pub fn sample_count(t: &Table, ts: f64) -> Result<usize, CliError> {
         .number("t_final")?
         .ok_or_else(|| t.err("t_final", "missing"))?;
     if t_final.is_nan() || t_final <= 0.0 {
-        return Err(t.err("t_final", format!("must be positive, got {t_final}")));
+        return Err(t.err(
+            "t_final",
+            format!("must be positive, got {}", Short(t_final)),
+        ));
     }
     let n = (t_final / ts).round();
     if (t_final / ts - n).abs() > 1e-9 * n.max(1.0) || n < 1.0 {
@@ -199,9 +207,11 @@ pub fn sample_count(t: &Table, ts: f64) -> Result<usize, CliError> {
         return Err(t.err(
             "t_final",
             format!(
-                "{t_final} is not a multiple of Ts = {ts} (the run has N = t_final/Ts samples): use {} or {}",
-                lo * ts,
-                (lo + 1.0) * ts
+                "{} is not a multiple of Ts = {} (the run has N = t_final/Ts samples): use {} or {}",
+                Short(t_final),
+                Short(ts),
+                Short(lo * ts),
+                Short((lo + 1.0) * ts)
             ),
         ));
     }
@@ -248,7 +258,7 @@ pub fn integrator(t: &Table) -> Result<tiller::sim::ode::Integrator, CliError> {
         match t.number(k)? {
             None => Ok(def),
             Some(v) if v > 0.0 && v.is_finite() => Ok(v),
-            Some(v) => Err(t.err(k, format!("must be positive, got {v}"))),
+            Some(v) => Err(t.err(k, format!("must be positive, got {}", Short(v)))),
         }
     };
     match name {

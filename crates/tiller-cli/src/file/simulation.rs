@@ -147,7 +147,10 @@ pub fn closed_loop(
     if !(band > 0.0 && band.is_finite()) {
         return Err(t.err(
             "regulation_band",
-            format!("must be positive (the |x_i| a settled state stays within), got {band}"),
+            format!(
+                "must be positive (the |x_i| a settled state stays within), got {}",
+                tiller::lti::Short(band)
+            ),
         ));
     }
     let step = step_options(&t)?;
@@ -195,13 +198,28 @@ pub struct OpenLoopRun {
     pub step: StepInfoOptions,
     /// The states the plant integrates.
     pub np: usize,
+    /// `step = true`: MATLAB's `step`, one run per input (a unit step on it, the others
+    /// zero, from rest), reported outputs × inputs.
+    pub per_input: bool,
 }
 
 impl OpenLoopRun {
-    /// The inputs are one step at t = 0: the run gets step metrics (MATLAB `step`).
+    /// The inputs are one step at t = 0, all together: the run gets step metrics per
+    /// output (an explicit joint step).
     pub fn is_step(&self) -> bool {
         let times: Vec<f64> = self.scenario.refs.times().collect();
         times.len() == 1 && times[0] <= 0.0 && self.scenario.refs.is_steps()
+    }
+
+    /// The scenario of the per-input step on input `j` (`step = true`).
+    pub fn step_on(&self, j: usize) -> Scenario {
+        let mut u = vec![0.0; self.sys.m()];
+        u[j] = 1.0;
+        Scenario {
+            refs: Profile::steps(vec![(0.0, u)], self.sys.m())
+                .expect("one step of width m is a valid profile"),
+            ..self.scenario.clone()
+        }
     }
 }
 
@@ -224,12 +242,7 @@ pub fn open_loop(doc: &Doc, spec: &ModelSpec) -> Result<OpenLoopRun, CliError> {
         .model
         .to_ss()
         .map_err(|e| CliError::at(&doc.file, "model", e))?;
-    let given_ts = t.number("ts")?;
-    if let Some(v) = given_ts
-        && (v.is_nan() || v <= 0.0)
-    {
-        return Err(t.err("ts", format!("must be positive, got {v}")));
-    }
+    let given_ts = t.sample_time("ts")?;
     let (sys, ts) = match (sys.ts(), given_ts) {
         (Some(tm), Some(v)) if !tiller::lti::same_ts(v, tm) && spec.nonlinear.is_none() => {
             return Err(t.err(
@@ -251,8 +264,21 @@ pub fn open_loop(doc: &Doc, spec: &ModelSpec) -> Result<OpenLoopRun, CliError> {
         }
     };
     let (n, m) = (sys.n(), sys.m());
-    let n_steps = sample_count(&t, ts)?;
+    // MATLAB's `lsim`/`step` time vector 0:Ts:t_final includes t_final (a closed loop keeps
+    // the theses' N = t_final/Ts samples).
+    let n_steps = sample_count(&t, ts)? + 1;
     let inputs = profile(&t, "inputs", "u", m, &format!("the model has {m} inputs"))?;
+    let per_input = t.boolean("step")?.unwrap_or(false);
+    if per_input
+        && let Some(k) = ["inputs", "inputs_csv", "initial_state"]
+            .into_iter()
+            .find(|k| t.has(k))
+    {
+        return Err(t.err(
+            k,
+            "is not taken with step = true (MATLAB's step: a unit step on each input in turn, from rest); for an explicit input or initial state drop step",
+        ));
+    }
     let np = plant_states(spec, n);
     let x0 = initial_state(&t, n, np)?;
     let step = step_options(&t)?;
@@ -273,5 +299,6 @@ pub fn open_loop(doc: &Doc, spec: &ModelSpec) -> Result<OpenLoopRun, CliError> {
         noisy,
         step,
         np,
+        per_input,
     })
 }

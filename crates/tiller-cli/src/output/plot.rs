@@ -194,7 +194,9 @@ fn draw<DB: DrawingBackend>(
             (name, decimate(&tr.t, u), COLOURS[j % 6], false)
         })
         .collect();
-    panel(&areas[p], "controls", "u", t_end, range(&all), series)?;
+    if m > 0 {
+        panel(&areas[p], "controls", "u", t_end, range(&all), series)?;
+    }
     if tr.nxhat > 0 {
         let xs: Vec<Vec<f64>> = (0..tr.nxhat).map(|j| tr.xhat_of(j)).collect();
         let all: Vec<&[f64]> = xs.iter().map(|x| x.as_slice()).collect();
@@ -204,7 +206,7 @@ fn draw<DB: DrawingBackend>(
             .map(|(j, x)| (format!("x̂{j}"), decimate(&tr.t, x), COLOURS[j % 6], false))
             .collect();
         panel(
-            &areas[p + 1],
+            &areas[panels(tr) - 1],
             "estimated states",
             "x̂",
             t_end,
@@ -216,9 +218,9 @@ fn draw<DB: DrawingBackend>(
     Ok(())
 }
 
-/// Outputs, controls and (with an observer) the estimated states.
+/// Outputs, controls (when there are inputs) and, with an observer, the estimated states.
 fn panels(tr: &Trace) -> usize {
-    tr.dims.2 + 1 + usize::from(tr.nxhat > 0)
+    tr.dims.2 + usize::from(tr.dims.1 > 0) + usize::from(tr.nxhat > 0)
 }
 
 /// The plot file's format from its extension: an error unless it is .png or .svg.

@@ -93,6 +93,58 @@ pub fn write_csv(path: &Path, tr: &Trace) -> Result<(), CliError> {
     write().map_err(|e| io_error("--csv", path, e))
 }
 
+/// The per-input step runs (`runs[j]`: the unit step on input j) as one trace of p·m
+/// outputs, output i of the step on input j in column i·m + j (MATLAB's step grid, row by
+/// row), no inputs or states.
+pub fn step_grid(runs: &[Trace]) -> Trace {
+    let m = runs.len();
+    let p = runs.first().map_or(0, |r| r.dims.2);
+    let len = runs.iter().map(Trace::len).min().unwrap_or(0);
+    let mut grid = Trace::with_capacity((0, 0, p * m, 0), len);
+    let mut y = vec![0.0; p * m];
+    for k in 0..len {
+        for (j, tr) in runs.iter().enumerate() {
+            for i in 0..p {
+                y[i * m + j] = tr.y[k * p + i];
+            }
+        }
+        grid.sample(runs[0].t[k], &[], &y, &[], &[]);
+    }
+    grid
+}
+
+/// The step grid's column names for a figure: "y ← u" from the model's names.
+pub fn step_grid_names(sys: &tiller::lti::StateSpace) -> Vec<String> {
+    let mut names = Vec::with_capacity(sys.p() * sys.m());
+    for y in sys.output_names() {
+        for u in sys.input_names() {
+            names.push(format!("{y} ← {u}"));
+        }
+    }
+    names
+}
+
+/// The step grid written as `--csv`: `t`, then `y_i_u_j` (output i, step on input j).
+pub fn write_step_csv(path: &Path, grid: &Trace, m: usize) -> Result<(), CliError> {
+    let write = || -> std::io::Result<()> {
+        use std::io::Write as _;
+        let pm = grid.dims.2;
+        let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
+        let mut head = vec!["t".to_string()];
+        head.extend((0..pm).map(|c| format!("y_{}_u_{}", c / m.max(1), c % m.max(1))));
+        writeln!(w, "{}", head.join(","))?;
+        for k in 0..grid.len() {
+            write!(w, "{}", grid.t[k])?;
+            for v in &grid.y[k * pm..(k + 1) * pm] {
+                write!(w, ",{v}")?;
+            }
+            writeln!(w)?;
+        }
+        w.flush()
+    };
+    write().map_err(|e| io_error("--csv", path, e))
+}
+
 /// A kept trace drawn as `--plot`.
 pub fn write_plot(path: &Path, tr: &Trace, labels: &super::plot::Labels) -> Result<(), CliError> {
     super::plot::plot(path, tr, labels).map_err(|e| io_error("--plot", path, e))

@@ -430,3 +430,80 @@ fn design_bad_input() {
     assert_eq!(v["kind"], "lqg");
     assert_eq!(v["k"][0].as_array().unwrap().len(), 3);
 }
+
+#[test]
+fn input_checks_that_used_to_let_things_through() {
+    // `[]` and `[[]]` alike: no states is refused, not taken as an n = 0 model.
+    for a in ["[]", "[[]]"] {
+        rejects(
+            "empty_a.toml",
+            &format!("[model]\na = {a}\nb = {a}\nc = {a}\n"),
+            "model.a: is empty: a state-space model needs at least one state",
+        );
+    }
+    // A subnormal sample time has lost its precision (1/Ts overflows).
+    rejects(
+        "subnormal_ts.toml",
+        "[model]\ndomain = \"discrete\"\nts = 1e-320\na = [[0.5]]\nb = [[1.0]]\nc = [[1.0]]\n",
+        "model.ts: must be a positive sample time, got 1e-320, a subnormal number",
+    );
+    // JSON duplicates are errors, as in TOML (serde_json's maps kept the last).
+    rejects(
+        "dup.json",
+        r#"{"model": {"a": [[0.5]], "a": [[0.7]], "b": [[1.0]], "c": [[1.0]], "ts": 1}}"#,
+        "the key \"a\" is given twice in one object at line 1",
+    );
+    // R not positive definite names the file key, not the solver's letter.
+    let heli = std::fs::read_to_string(root().join("examples/helicopter_lqg.toml")).unwrap();
+    let line = heli.lines().find(|l| l.starts_with("r_kf")).unwrap();
+    fails(
+        "rkf.toml",
+        &heli.replace(line, "r_kf = [[-1.0, 0.0], [0.0, 1.0]]"),
+        &["design"],
+        2,
+        "design.r_kf: is not positive definite (smallest eigenvalue -1)",
+    );
+    // A negative number for a numeric option is a value the library refuses, not a flag.
+    for (ts, want) in [
+        ("-1", "--ts: must be positive, got -1"),
+        ("1e-320", "--ts: must be a positive sample time, got 1e-320"),
+    ] {
+        let r = tiller(&["c2d", &data("bench_continuous.toml"), "--ts", ts]);
+        assert_eq!(r.code, 2, "{}", r.stderr);
+        assert_eq!(r.stderr.lines().count(), 1, "{}", r.stderr);
+        assert!(
+            r.stderr.starts_with(&format!("error: {want}")),
+            "{}",
+            r.stderr
+        );
+    }
+    // Tiny and huge numbers print in exponent form, not with 300 digits.
+    let p = bad(
+        "tiny_ts.toml",
+        "[model]\ndomain = \"discrete\"\nts = 1e-300\na = [[0.5]]\nb = [[1.0]]\nc = [[1.0]]\n",
+    );
+    let r = tiller(&["analyze", p.to_str().unwrap()]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert!(
+        r.stdout.contains("discrete (Ts = 1e-300) model"),
+        "{}",
+        r.stdout
+    );
+    // A warning goes to stderr: stdout stays the tables (or the one JSON object).
+    let p = bad(
+        "asym_q.toml",
+        "a = [[0.9, 0.1], [0.0, 0.8]]\nb = [[0.0], [1.0]]\nq = [[1, 0.2], [0, 1]]\nr = [1]\n",
+    );
+    for args in [vec!["dare"], vec!["dare", "--json"]] {
+        let mut a = args.clone();
+        a.insert(1, p.to_str().unwrap());
+        let r = tiller(&a);
+        assert_eq!(r.code, 0, "{}", r.stderr);
+        assert!(!r.stdout.contains("warning:"), "{}", r.stdout);
+        assert!(
+            r.stderr.starts_with("warning: Q was not symmetric"),
+            "{}",
+            r.stderr
+        );
+    }
+}

@@ -77,6 +77,39 @@ fn analyze_reproduces_case_values() {
 }
 
 #[test]
+fn analyze_reports_a_rank_deficient_model() {
+    // The second input drives nothing (a zero column of B): G(s)
+    // has normal rank 1 < 2, so no isolated zeros. python-control reports none with the
+    // poles and DC gain; tiller used to exit 1 and print nothing.
+    let f = bad(
+        "rank_deficient.toml",
+        "[model]\na = [[-1.0, 0.0], [0.0, -2.0]]\nb = [[1.0, 0.0], [1.0, 0.0]]\nc = [[1.0, 0.0], [0.0, 1.0]]\n",
+    );
+    let v = json_of(&["analyze", f.to_str().unwrap(), "--json"]);
+    assert_eq!(v["normal_rank"], 1);
+    assert_eq!(v["zeros"], Value::Array(vec![]));
+    assert_eq!(v["poles"].as_array().unwrap().len(), 2);
+    close(
+        &v["dcgain"],
+        &[&[1.0, 0.0], &[0.5, 0.0]],
+        1e-12,
+        1e-12,
+        "dcgain",
+    );
+    let r = tiller(&["analyze", f.to_str().unwrap()]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert!(
+        r.stdout
+            .contains("zeros: none (normal rank 1 < min(p, m) = 2"),
+        "{}",
+        r.stdout
+    );
+    // A full-rank square model keeps its zeros and says its rank.
+    let v = json_of(&["analyze", "examples/usv_xg0_dlqr.toml", "--json"]);
+    assert_eq!(v["normal_rank"], 3);
+}
+
+#[test]
 fn tables_by_default() {
     let r = tiller(&["analyze", "examples/usv_xg0_dlqr.toml"]);
     assert_eq!(r.code, 0);
@@ -275,14 +308,15 @@ fn design_reproduces_case_values() {
         5e-4,
         "k",
     );
-    // USV x_g = 0 DLQT-I: K of eq. (4.35) and P~ to its printed one decimal.
+    // USV x_g = 0 DLQT-I: K of eq. (4.35), which the thesis prints negated (its
+    // Δu = K x̃; tiller's Δu = −K x̃ as MATLAB), and P~ to its printed one decimal.
     let d = json_of(&["design", "examples/usv_xg0_dlqt.toml", "--json"]);
     close(
         &d["k"],
         &[
-            &[-16.0555, 0.0, 0.0, -0.9590, 0.0, 0.0],
-            &[0.0, -21.3753, 0.0, 0.0, -0.9703, 0.0],
-            &[0.0, 0.0, -5.4695, 0.0, 0.0, -0.8729],
+            &[16.0555, 0.0, 0.0, 0.9590, 0.0, 0.0],
+            &[0.0, 21.3753, 0.0, 0.0, 0.9703, 0.0],
+            &[0.0, 0.0, 5.4695, 0.0, 0.0, 0.8729],
         ],
         1e-3,
         5e-4,

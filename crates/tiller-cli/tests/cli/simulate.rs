@@ -461,6 +461,61 @@ fn simulate_bad_input() {
 }
 
 #[test]
+fn step_per_input_is_matlabs_step() {
+    // G(s) = [1/(s+1), 0; 0.5/(s+2), 1/(s+2)]: MATLAB's step(sys) steps each input alone.
+    let f = bad(
+        "step2.toml",
+        "[model]\na = [[-1.0, 0.0], [0.0, -2.0]]\nb = [[1.0, 0.0], [0.5, 1.0]]\nc = [[1.0, 0.0], [0.0, 1.0]]\n[simulation]\nts = 0.1\nt_final = 20.0\nstep = true\n",
+    );
+    let v = json_of(&["simulate", f.to_str().unwrap(), "--json"]);
+    assert_eq!(v["step"], "per-input");
+    let yf = |i: usize, j: usize| v["y_final"][i][j].as_f64().unwrap();
+    // Final values → the DC gain [1, 0; 0.25, 0.5] (e^-20 and e^-40 away).
+    for (i, j, g) in [(0, 0, 1.0), (0, 1, 0.0), (1, 0, 0.25), (1, 1, 0.5)] {
+        assert!(
+            (yf(i, j) - g).abs() < 1e-8,
+            "y_final[{i}][{j}] = {}",
+            yf(i, j)
+        );
+    }
+    // Output 0 from input 0 is 1 − e^(−t): MATLAB's rise time ln 9; no response from
+    // input 1 has no rise time.
+    let rise = v["step_info"][0][0]["rise_time"].as_f64().unwrap();
+    assert!((rise - 9f64.ln()).abs() < 2e-3, "{rise}");
+    assert!(v["step_info"][0][1]["rise_time"].is_null());
+    let csv = std::env::temp_dir().join(format!("tiller-step2-{}.csv", std::process::id()));
+    let r = tiller(&[
+        "simulate",
+        f.to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert_eq!(
+        text.lines().next(),
+        Some("t,y_0_u_0,y_0_u_1,y_1_u_0,y_1_u_1")
+    );
+    assert_eq!(text.lines().count(), 202);
+    let _ = std::fs::remove_file(csv);
+    // A step and explicit inputs together are refused, naming the key.
+    let both = bad(
+        "step_inputs.toml",
+        &std::fs::read_to_string(&f).unwrap().replace(
+            "step = true\n",
+            "step = true\ninputs = [{ t = 0, u = [1, 1] }]\n",
+        ),
+    );
+    let r = tiller(&["simulate", both.to_str().unwrap()]);
+    assert_eq!(r.code, 2);
+    assert!(
+        r.stderr.contains("simulation.inputs") && r.stderr.contains("step = true"),
+        "{}",
+        r.stderr
+    );
+}
+
+#[test]
 fn simulate_open_loop_and_nonlinear_plants() {
     // A continuous first-order lag sampled exactly (ZOH): y(k) = 1 − e^(−k Ts).
     let lag = bad(
@@ -491,7 +546,11 @@ fn simulate_open_loop_and_nonlinear_plants() {
     let _ = std::fs::remove_file(csv);
     let v = json_of(&["simulate", lag.to_str().unwrap(), "--json"]);
     assert_eq!(v["open_loop"], true);
-    assert_eq!(v["n_steps"], 200);
+    // 0:Ts:t_final, as MATLAB's lsim: the last sample is at t_final.
+    assert_eq!(v["n_steps"], 201);
+    assert_eq!(lines.len(), 202);
+    assert!(lines[201].starts_with("20,"), "{}", lines[201]);
+    assert_eq!(v["step"], "inputs");
     // MATLAB stepinfo of 1 − e^(−t): rise ln 9, settling ln 50 (interpolated on 0.1 s).
     let si = &v["step_info"][0];
     assert!(
@@ -519,8 +578,8 @@ fn simulate_open_loop_and_nonlinear_plants() {
         "[model]\ndomain = \"discrete\"\nts = 1\na = [[0.5]]\nb = [[1.0]]\nc = [[0.5]]\nd = [[1.0]]\n[simulation]\nt_final = 3\ninputs = [{ t = 0, u = [0], slope = [1] }]\n",
     );
     let v = json_of(&["simulate", bip.to_str().unwrap(), "--json"]);
-    // u = 0, 1, 2: y(0) = 0, y(1) = 1, x(2) = 0.5·0 + 1 → y(2) = 0.5 + 2.
-    assert_eq!(v["y_final"][0], 2.5);
+    // u = 0, 1, 2, 3: x = 0, 0, 1, 2.5, so y(3) = 0.5·2.5 + 3.
+    assert_eq!(v["y_final"][0], 4.25);
     assert!(v["step_info"].is_null(), "a ramp is not a step");
     // Open-loop noise: x(k+1) = 0.5 x(k) + w(k), y(k) = x(k) + v(k) with zero input, so
     // var y = σw²/(1 − 0.25) + σv² = 0.01/0.75 + 0.04; the same seed gives the same run.

@@ -84,6 +84,6 @@ fn long_runs_stream_in_bounded_memory() {
         &open.replace(t_line, "t_final = 1e7"),
         &["simulate"],
         2,
-        "simulation.t_final: 1000000000 samples: an open-loop run keeps every sample",
+        "simulation.t_final: 1000000001 samples: an open-loop run keeps every sample",
     );
 }

@@ -14,7 +14,7 @@ mod tf;
 pub use convert::{MINREAL_TOL, minreal, ss2tf, tf2ss, tfm2ss};
 pub use interconnect::{FeedbackSign, append, feedback, parallel, series};
 pub use poly::Poly;
-pub use statespace::{StateSpace, fmt_complex};
+pub use statespace::{Short, StateSpace, fmt_complex};
 pub use tf::{Tf, TfMatrix};
 
 use crate::error::{ModelError, Result};
@@ -32,6 +32,12 @@ pub enum Domain {
 /// Relative tolerance under which two sample times count as equal.
 pub const TS_RTOL: f64 = 1e-9;
 
+/// A usable sample time: positive, finite and a normal number (a subnormal Ts such as
+/// 1e-320 has lost its precision and makes 1/Ts infinite).
+pub fn valid_ts(ts: f64) -> bool {
+    ts.is_normal() && ts > 0.0
+}
+
 /// True when two sample times are equal to [`TS_RTOL`] relative: the one comparison of
 /// sample times across tiller (model interconnections, runtimes, CLI checks).
 pub fn same_ts(a: f64, b: f64) -> bool {
@@ -39,9 +45,9 @@ pub fn same_ts(a: f64, b: f64) -> bool {
 }
 
 impl Domain {
-    /// A discrete domain; errors unless `ts` is positive and finite.
+    /// A discrete domain; errors unless `ts` is a valid sample time ([`valid_ts`]).
     pub fn discrete(ts: f64) -> Result<Self> {
-        if ts.is_finite() && ts > 0.0 {
+        if valid_ts(ts) {
             Ok(Domain::Discrete(ts))
         } else {
             Err(ModelError::BadSampleTime(ts))
@@ -116,7 +122,7 @@ impl fmt::Display for Domain {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Domain::Continuous => write!(f, "continuous"),
-            Domain::Discrete(ts) => write!(f, "discrete (Ts = {ts})"),
+            Domain::Discrete(ts) => write!(f, "discrete (Ts = {})", Short(*ts)),
         }
     }
 }

@@ -307,6 +307,42 @@ impl StateSpace {
         Ok(Mat::from_fn(g.nrows(), g.ncols(), |i, j| g[(i, j)].re))
     }
 
+    /// The normal rank of the transfer matrix: its rank at generic points (the largest
+    /// over three fixed points off the real axis, scaled to the poles), with a relative
+    /// tolerance of 1e-9 on the singular values. A square model with normal rank below
+    /// m has no isolated zeros.
+    ///
+    /// ```
+    /// use tiller::lti::{Domain, StateSpace};
+    /// use tiller::linalg::diag;
+    /// // B has a zero column: the second input does nothing.
+    /// let b = tiller::Mat::from_fn(2, 2, |i, j| if i == 0 && j == 0 { 1.0 } else { 0.0 });
+    /// let g = StateSpace::new(diag(&[-1.0, -2.0]), b, diag(&[1.0, 1.0]), diag(&[0.0, 0.0]), Domain::Continuous)?;
+    /// assert_eq!(g.normal_rank()?, 1);
+    /// # Ok::<(), tiller::ModelError>(())
+    /// ```
+    pub fn normal_rank(&self) -> Result<usize> {
+        let radius = self
+            .poles()?
+            .iter()
+            .map(|z| z.norm())
+            .fold(1.0f64, f64::max);
+        let mut rank = 0;
+        for (re, im) in [(0.3127, 1.4431), (-0.5813, 0.6938), (1.2467, -2.7291)] {
+            // Points off the real axis, far from any pole only by accident of the
+            // model: one that hits a pole is skipped.
+            let Ok(g) = self.eval(c64::new(re * radius, im * radius)) else {
+                continue;
+            };
+            let sv = g.singular_values().map_err(|e| {
+                ModelError::Numerical(format!("SVD of G at a generic point failed: {e:?}"))
+            })?;
+            let top = sv.iter().copied().fold(0.0f64, f64::max);
+            rank = rank.max(sv.iter().filter(|&&s| s > 1e-9 * top && s > 0.0).count());
+        }
+        Ok(rank)
+    }
+
     /// Transmission zeros: the finite generalised eigenvalues of the Rosenbrock pencil
     /// ([[A, B], [C, D]], [[I, 0], [0, 0]]) of a minimal realisation. Defined here for square
     /// systems (m = p), SISO included.
@@ -343,20 +379,46 @@ impl StateSpace {
             }
         }
         if degenerate > 0 {
-            return Err(ModelError::Numerical(
-                "the system matrix is singular for every s (normal rank deficient): zeros are not isolated".into(),
-            ));
+            return Err(ModelError::RankDeficient {
+                rank: self.normal_rank()?,
+                size: m,
+                var: self.domain.var(),
+            });
         }
         linalg::sort_complex(&mut z);
         Ok(z)
     }
 }
 
-/// Formats a complex number compactly.
+/// Formats a complex number compactly (parts as [`Short`]).
 pub fn fmt_complex(z: c64) -> String {
     if z.im == 0.0 {
-        format!("{}", z.re)
+        Short(z.re).to_string()
     } else {
-        format!("{}{:+}i", z.re, z.im)
+        let sign = if z.im.is_sign_negative() { '-' } else { '+' };
+        format!("{}{sign}{}i", Short(z.re), Short(z.im.abs()))
+    }
+}
+
+/// A real number in messages: the shortest digits that round-trip, in exponent form
+/// when it is tiny or huge (1e-300, not 300 zeros; 1e20, not 21 digits).
+///
+/// ```
+/// use tiller::lti::Short;
+/// assert_eq!(Short(1e-300).to_string(), "1e-300");
+/// assert_eq!(Short(0.25).to_string(), "0.25");
+/// assert_eq!(Short(-3.0e20).to_string(), "-3e20");
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Short(pub f64);
+
+impl std::fmt::Display for Short {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let (x, ax) = (self.0, self.0.abs());
+        if x != 0.0 && x.is_finite() && !(1e-5..1e16).contains(&ax) {
+            write!(f, "{x:e}")
+        } else {
+            write!(f, "{x}")
+        }
     }
 }

@@ -641,7 +641,7 @@ pub(super) fn continuous_loop<C: Controller<f64> + ?Sized, S: Sink + ?Sized>(
     sink: &mut S,
 ) -> Result<Outcome, SimError> {
     let (n, m, p) = (plant.n(), plant.m(), plant.p());
-    if !(ts.is_finite() && ts > 0.0) {
+    if !crate::lti::valid_ts(ts) {
         return Err(SimError::BadSampleTime(ts));
     }
     check_sizes((n, m, p), ctrl, sc)?;

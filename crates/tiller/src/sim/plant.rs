@@ -104,7 +104,7 @@ impl<'a> Plant<'a> {
         ts: f64,
         integrator: ode::Integrator,
     ) -> Result<Plant<'a>, SimError> {
-        if !(ts.is_finite() && ts > 0.0) {
+        if !crate::lti::valid_ts(ts) {
             return Err(SimError::BadSampleTime(ts));
         }
         Ok(Plant::Nonlinear {
