@@ -66,6 +66,7 @@ pub(super) fn parse_ss(t: &Table) -> Result<(Model, Option<Mat<f64>>), CliError>
         ));
     }
     let n = a.nrows();
+    super::limits::check_order(t, "a", n)?;
     if a.ncols() != n {
         return Err(t.err(
             "a",
@@ -245,6 +246,14 @@ pub(super) fn parse_tf(t: &Table) -> Result<TfMatrix, CliError> {
         }
         TfMatrix::new(rows).map_err(|e| CliError::at(&t.doc.file, &t.prefix, e))?
     };
+    // The realisation has up to the sum of the denominators' degrees as states.
+    let order: usize = tfm
+        .dens()
+        .iter()
+        .flatten()
+        .map(|d| d.len().saturating_sub(1))
+        .sum();
+    super::limits::check_order(t, "den", order)?;
     for (k, want) in [("input_names", tfm.m()), ("output_names", tfm.p())] {
         if let Some(v) = t.strings(k)?
             && v.len() != want

@@ -101,13 +101,28 @@ pub(super) fn parse_plant(t: &Table) -> Result<(StateSpace, Option<NonlinearPlan
                     let dt = t.table("discretize")?.ok_or_else(|| {
                         p.err("delay", "\"exact\" samples the delay: give [model] discretize = { ts = .., method = \"zoh\" }")
                     })?;
-                    let ts = dt.number("ts")?.ok_or_else(|| dt.err("ts", "missing"))?;
+                    let ts = dt
+                        .sample_time("ts")?
+                        .ok_or_else(|| dt.err("ts", "missing"))?;
                     if let Some(m) = dt.string("method")?
                         && m != "zoh"
                     {
                         return Err(dt.err(
                             "method",
                             format!("an exact sampled delay is ZOH, got \"{m}\""),
+                        ));
+                    }
+                    // The sampled dead time is a chain of states (one per sample).
+                    let cap = super::limits::MAX_DELAY_SAMPLES;
+                    if f.l / ts > cap as f64 {
+                        return Err(p.err(
+                            "l",
+                            format!(
+                                "a dead time of {} s is {:.0} samples of Ts = {} s; an exact sampled delay is one state per sample, at most {cap} (use delay = \"pade\", or a longer ts)",
+                                tiller::lti::Short(f.l),
+                                (f.l / ts).floor(),
+                                tiller::lti::Short(ts)
+                            ),
                         ));
                     }
                     Ok((f.sampled(ts).map_err(merr)?, None))

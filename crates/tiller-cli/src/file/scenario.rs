@@ -215,10 +215,13 @@ pub fn sample_count(t: &Table, ts: f64) -> Result<usize, CliError> {
             ),
         ));
     }
-    if n > 1e9 {
+    if n > super::limits::MAX_SAMPLES {
         return Err(t.err(
             "t_final",
-            format!("{n} samples is too long a run (at most 1e9)"),
+            format!(
+                "{n} samples is too long a run (at most {:e})",
+                super::limits::MAX_SAMPLES
+            ),
         ));
     }
     Ok(n as usize)
@@ -269,6 +272,15 @@ pub fn integrator(t: &Table) -> Result<tiller::sim::ode::Integrator, CliError> {
             let sub = count(t, "substeps")?.unwrap_or(10);
             if sub == 0 {
                 return Err(t.err("substeps", "must be at least 1"));
+            }
+            if sub > super::limits::MAX_SUBSTEPS {
+                return Err(t.err(
+                    "substeps",
+                    format!(
+                        "{sub} RK4 steps per sample is more than the {} allowed",
+                        super::limits::MAX_SUBSTEPS
+                    ),
+                ));
             }
             Ok(Integrator::Rk4 {
                 substeps: sub as usize,

@@ -128,6 +128,11 @@ pub fn closed_loop(
         )
     })?;
     let n_steps = sample_count(&t, ts)?;
+    let substeps = match integrator {
+        Integrator::Rk4 { substeps } if spec.nonlinear.is_some() => Some(substeps as u64),
+        _ => None,
+    };
+    super::limits::check_work(&t, n_steps, runs, substeps)?;
     let refs = profile(
         &t,
         "references",
@@ -267,6 +272,8 @@ pub fn open_loop(doc: &Doc, spec: &ModelSpec) -> Result<OpenLoopRun, CliError> {
     // MATLAB's `lsim`/`step` time vector 0:Ts:t_final includes t_final (a closed loop keeps
     // the theses' N = t_final/Ts samples).
     let n_steps = sample_count(&t, ts)? + 1;
+    let substeps = spec.nonlinear.as_ref().map(|_| 10);
+    super::limits::check_work(&t, n_steps, 1, substeps)?;
     let inputs = profile(&t, "inputs", "u", m, &format!("the model has {m} inputs"))?;
     let per_input = t.boolean("step")?.unwrap_or(false);
     if per_input

@@ -507,3 +507,66 @@ fn input_checks_that_used_to_let_things_through() {
         );
     }
 }
+
+#[test]
+fn resource_caps_answer_before_any_work() {
+    // Each of these used to abort on allocation or run for minutes; now each is an
+    // exit 2 at once, naming the key and the cap (docs/cli.md, "Limits").
+    let heli = std::fs::read_to_string(root().join("examples/helicopter_lqg.toml")).unwrap();
+    let noisy = heli.replace("[simulation]\n", "[simulation]\nnoise = true\n");
+    fails(
+        "runs.toml",
+        &noisy.replace("[simulation]\n", "[simulation]\nruns = 1e9\n"),
+        &["simulate"],
+        2,
+        "simulation.runs: 1000000000 runs is more than the 100000 allowed",
+    );
+    fails(
+        "runs_total.toml",
+        &noisy
+            .replace("[simulation]\n", "[simulation]\nruns = 90000\n")
+            .replace("t_final = 150.0", "t_final = 1500.0"),
+        &["simulate"],
+        2,
+        "simulation.runs: 90000 runs of 30000 samples is 2.7e9 samples, more than the 1e9 allowed",
+    );
+    let ship =
+        std::fs::read_to_string(root().join("examples/usv_xg0_dlqr_nonlinear.toml")).unwrap();
+    fails(
+        "substeps.toml",
+        &ship.replace("[simulation]\n", "[simulation]\nsubsteps = 1e9\n"),
+        &["simulate"],
+        2,
+        "simulation.substeps: 1000000000 RK4 steps per sample is more than the 10000 allowed",
+    );
+    let fopdt = std::fs::read_to_string(root().join("examples/bench_fopdt_step.toml")).unwrap();
+    fails(
+        "long_delay.toml",
+        &fopdt.replace("l = 1.1224", "l = 100.0"),
+        &["simulate"],
+        2,
+        "model.params.l: a dead time of 100 s is 10000 samples of Ts = 0.01 s; an exact sampled delay is one state per sample, at most 498",
+    );
+    // A 501-state model is refused at its `a`, before any O(n³) work.
+    let n = 501;
+    let row = |i: usize| {
+        let r: Vec<&str> = (0..n).map(|j| if i == j { "-1" } else { "0" }).collect();
+        format!("[{}]", r.join(","))
+    };
+    let a: Vec<String> = (0..n).map(row).collect();
+    let b = vec!["[1]"; n].join(",");
+    rejects(
+        "big.toml",
+        &format!("[model]\na = [{}]\nb = [{b}]\n", a.join(",")),
+        "model.a: 501 states is more than the 500 allowed",
+    );
+    // A file that never ends is read no further than the cap.
+    if std::path::Path::new("/dev/zero").exists() {
+        let r = tiller(&["analyze", "/dev/zero"]);
+        assert_eq!(r.code, 2);
+        assert_eq!(
+            r.stderr.trim(),
+            "error: /dev/zero: is larger than the 16 MB an input file may hold"
+        );
+    }
+}
