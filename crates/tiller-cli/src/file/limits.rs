@@ -51,8 +51,9 @@ pub fn check_work(
             format!("{runs} runs is more than the {MAX_RUNS} allowed (each run keeps its indices)"),
         ));
     }
+    // One run's length is `t_final`'s cap (`scenario::sample_count`).
     let total = n_steps as f64 * runs as f64;
-    if total > MAX_TOTAL_SAMPLES {
+    if runs > 1 && total > MAX_TOTAL_SAMPLES {
         return Err(t.err(
             "runs",
             format!(
