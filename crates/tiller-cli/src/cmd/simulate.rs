@@ -204,7 +204,7 @@ fn run_closed_loop(
     let kept = sinks.finish()?;
     if let (Some(pp), Some(tr)) = (paths.plot, kept.figure()) {
         let title = format!("{} ({} loop)", doc.file, designed.kind);
-        report::write_plot(pp, tr, &labels(&title, sys))?;
+        report::write_plot(pp, tr, &labels(&title, sys, &designed.spec, tr.nxhat))?;
     }
     if let Some(k) = outcome.diverged_at {
         let what = "the state, output or control";
@@ -213,12 +213,47 @@ fn run_closed_loop(
     Ok((kept, bytes))
 }
 
-/// The plot's title and channel names.
-fn labels<'a>(title: &'a str, sys: &'a StateSpace) -> Labels<'a> {
+/// The plot's title, channel names and units, and the names of the `nxhat` estimated
+/// states: the model's states, or the velocity-form LQG's x_a = [y; Δx].
+fn labels<'a>(
+    title: &'a str,
+    sys: &'a StateSpace,
+    spec: &'a ModelSpec,
+    nxhat: usize,
+) -> Labels<'a> {
+    let (n, p) = (sys.n(), sys.p());
+    let with_unit = |name: &str, units: &[String], i: usize| match units.get(i) {
+        Some(u) if !u.is_empty() => format!("{name} ({u})"),
+        _ => name.to_string(),
+    };
+    let states = |prefix: &str| -> Vec<String> {
+        (0..n)
+            .map(|j| {
+                with_unit(
+                    &format!("{prefix}{}", sys.state_names()[j]),
+                    &spec.state_units,
+                    j,
+                )
+            })
+            .collect()
+    };
+    let estimates = if nxhat == n {
+        states("")
+    } else if nxhat == n + p {
+        let mut v: Vec<String> = (0..p)
+            .map(|i| with_unit(&sys.output_names()[i], &spec.output_units, i))
+            .collect();
+        v.extend(states("Δ"));
+        v
+    } else {
+        vec![]
+    };
     Labels {
         title,
         outputs: sys.output_names(),
         inputs: sys.input_names(),
+        output_units: &spec.output_units,
+        estimates,
     }
 }
 
@@ -343,7 +378,7 @@ fn run_open_loop(doc: &Doc, paths: Paths) -> Result<Output, CliError> {
     }
     if let Some(pp) = paths.plot {
         let title = format!("{} (open loop)", doc.file);
-        report::write_plot(pp, &tr, &labels(&title, &run.sys))?;
+        report::write_plot(pp, &tr, &labels(&title, &run.sys, &spec, 0))?;
     }
     if let Some(k) = outcome.diverged_at {
         let what = "the state or output";
@@ -420,6 +455,8 @@ fn run_step_per_input(
             title: &title,
             outputs: &names,
             inputs: &[],
+            output_units: &[],
+            estimates: vec![],
         };
         report::write_plot(pp, &grid, &labels)?;
     }

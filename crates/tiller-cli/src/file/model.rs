@@ -51,6 +51,10 @@ pub struct ModelSpec {
     /// The nonlinear plant the simulation integrates (`nonlinear = true` on a physical
     /// plant); the design keeps using `model`, its (discretised) linearisation.
     pub nonlinear: Option<NonlinearPlant>,
+    /// `state_units` (one per state, or empty): the figures' labels.
+    pub state_units: Vec<String>,
+    /// `output_units` (one per output, or empty).
+    pub output_units: Vec<String>,
 }
 
 /// A nonlinear plant of `[model]`: any [`tiller::sim::ode::Plant`], shared (a file's
@@ -83,6 +87,8 @@ const SS_KEYS: &[&str] = &[
     "state_names",
     "input_names",
     "output_names",
+    "state_units",
+    "output_units",
     "discretize",
     "noise",
 ];
@@ -93,6 +99,7 @@ const TF_KEYS: &[&str] = &[
     "den",
     "input_names",
     "output_names",
+    "output_units",
     "discretize",
 ];
 const PLANT_KEYS: &[&str] = &[
@@ -102,6 +109,8 @@ const PLANT_KEYS: &[&str] = &[
     "noise",
     "nonlinear",
     "kinematics",
+    "state_units",
+    "output_units",
 ];
 /// Physical plants `plant = ...` accepts.
 pub const PLANTS: &[&str] = &["fossen3dof", "fopdt"];
@@ -158,12 +167,31 @@ pub fn parse_model(doc: &Doc) -> Result<ModelSpec, CliError> {
             (sd, Some(model))
         }
     };
+    // Sizes only when units are given (a transfer matrix is realised for them).
+    let sys_dims = (t.has("state_units") || t.has("output_units"))
+        .then(|| model.to_ss().map(|s| (s.n(), s.p())).ok())
+        .flatten();
+    let units = |k: &str, want: Option<usize>| -> Result<Vec<String>, CliError> {
+        let Some(v) = t.strings(k)? else {
+            return Ok(vec![]);
+        };
+        match want {
+            Some(w) if v.len() != w => {
+                Err(t.err(k, format!("has {} entries, the model has {w}", v.len())))
+            }
+            _ => Ok(v),
+        }
+    };
+    let state_units = units("state_units", sys_dims.map(|d| d.0))?;
+    let output_units = units("output_units", sys_dims.map(|d| d.1))?;
     Ok(ModelSpec {
         model,
         continuous,
         g,
         noise,
         nonlinear,
+        state_units,
+        output_units,
     })
 }
 

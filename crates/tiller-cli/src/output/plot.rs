@@ -27,6 +27,19 @@ pub struct Labels<'a> {
     pub outputs: &'a [String],
     /// Input names (m).
     pub inputs: &'a [String],
+    /// Output units (p, or empty): the panels' axis labels.
+    pub output_units: &'a [String],
+    /// Names of the estimated states x̂ (or empty: x̂0, x̂1, …).
+    pub estimates: Vec<String>,
+}
+
+impl Labels<'_> {
+    fn output_axis(&self, i: usize, name: &str) -> String {
+        match self.output_units.get(i) {
+            Some(u) if !u.is_empty() => format!("{name} ({u})"),
+            _ => name.to_string(),
+        }
+    }
 }
 
 /// At most this many points per series: longer runs are reduced to the minimum and the
@@ -89,10 +102,34 @@ const COLOURS: [RGBColor; 6] = [
     RGBColor(23, 190, 207),
 ];
 
-type Series = (String, Vec<(f64, f64)>, RGBColor, bool);
+/// How a series is drawn: measured signals solid, references and estimates dashed and
+/// thinner (an estimate on top of its measurement stays visible).
+#[derive(Clone, Copy, PartialEq)]
+enum Stroke {
+    Solid,
+    Dashed,
+}
+
+type Series = (String, Vec<(f64, f64)>, RGBColor, Stroke);
+
+/// Tick labels without a trailing ".0" (20, not 20.0), exponent form when tiny or huge.
+fn tick(v: &f64) -> String {
+    let v = if v.abs() < 1e-12 { 0.0 } else { *v };
+    let s = format!("{:.6}", v);
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if v != 0.0 && !(1e-3..1e6).contains(&v.abs()) {
+        format!("{v:.1e}")
+    } else {
+        s.to_string()
+    }
+}
+
+/// Width of the legend column right of each panel (at scale 1): legends never cover data.
+const LEGEND_WIDTH: u32 = 150;
 
 fn panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
+    k: u32,
     caption: &str,
     y_desc: &str,
     t_end: f64,
@@ -100,49 +137,79 @@ fn panel<DB: DrawingBackend>(
     series: Vec<Series>,
 ) -> Result<(), String> {
     let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
-    let mut chart = ChartBuilder::on(area)
-        .caption(caption, ("sans-serif", 18))
-        .margin(10)
-        .x_label_area_size(35)
-        .y_label_area_size(60)
+    let px = |v: u32| (v * k) as i32;
+    let (plot_area, legend_area) =
+        area.split_horizontally(area.dim_in_pixel().0 - LEGEND_WIDTH * k);
+    let mut chart = ChartBuilder::on(&plot_area)
+        .caption(caption, ("sans-serif", px(17)))
+        .margin(px(10))
+        .x_label_area_size(px(38))
+        .y_label_area_size(px(64))
         .build_cartesian_2d(0.0..t_end.max(f64::MIN_POSITIVE), lo..hi)
         .map_err(e)?;
     chart
         .configure_mesh()
         .x_desc("t (s)")
         .y_desc(y_desc)
-        .label_style(("sans-serif", 13))
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
+        .label_style(("sans-serif", px(13)))
+        .axis_desc_style(("sans-serif", px(14)))
+        // A light grid, as matplotlib and MATLAB draw it: major lines pale grey, minor
+        // lines barely there.
+        .bold_line_style(RGBColor(215, 215, 215).stroke_width(k))
+        .light_line_style(RGBColor(242, 242, 242).stroke_width(k))
         .draw()
         .map_err(e)?;
-    for (name, pts, colour, dashed) in series {
-        let style = ShapeStyle::from(colour).stroke_width(if dashed { 1 } else { 2 });
-        let legend_style = style;
-        chart
-            .draw_series(LineSeries::new(pts, style))
-            .map_err(e)?
-            .label(name)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], legend_style));
+    let style_of = |colour: RGBColor, stroke: Stroke| {
+        let width = match stroke {
+            Stroke::Solid => 2 * k,
+            Stroke::Dashed => (3 * k).div_ceil(2),
+        };
+        ShapeStyle::from(colour).stroke_width(width)
+    };
+    for (i, (name, pts, colour, stroke)) in series.into_iter().enumerate() {
+        let style = style_of(colour, stroke);
+        match stroke {
+            Stroke::Solid => chart.draw_series(LineSeries::new(pts, style)),
+            Stroke::Dashed => chart.draw_series(DashedLineSeries::new(pts, px(7), px(5), style)),
+        }
+        .map_err(e)?;
+        // The legend entry in the column beside the plot: a stroke sample and the name.
+        let (x, y) = (px(4), px(38) + i as i32 * px(19));
+        let seg = px(26);
+        let pieces = match stroke {
+            Stroke::Solid => vec![(0, seg)],
+            Stroke::Dashed => vec![(0, px(10)), (px(16), seg)],
+        };
+        for (a, b) in pieces {
+            legend_area
+                .draw(&PathElement::new(vec![(x + a, y), (x + b, y)], style))
+                .map_err(e)?;
+        }
+        legend_area
+            .draw(&Text::new(
+                name,
+                (x + seg + px(6), y - px(7)),
+                ("sans-serif", px(13)).into_font().color(&BLACK),
+            ))
+            .map_err(e)?;
     }
-    chart
-        .configure_series_labels()
-        .label_font(("sans-serif", 13))
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::LowerRight)
-        .draw()
-        .map_err(e)?;
     Ok(())
 }
 
 fn draw<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
+    k: u32,
     tr: &Trace,
     l: &Labels,
 ) -> Result<(), String> {
     let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
     root.fill(&WHITE).map_err(e)?;
     let (_, m, p, nr) = tr.dims;
-    let root = root.titled(l.title, ("sans-serif", 20)).map_err(e)?;
+    let root = root
+        .titled(l.title, ("sans-serif", (20 * k) as i32))
+        .map_err(e)?;
     let areas = root.split_evenly((panels(tr), 1));
     let t_end = tr.t.last().copied().unwrap_or(1.0);
     for i in 0..p {
@@ -156,15 +223,15 @@ fn draw<DB: DrawingBackend>(
             series.push((
                 format!("r ({name})"),
                 decimate(&tr.t, r),
-                RGBColor(0, 0, 0),
-                true,
+                RGBColor(60, 60, 60),
+                Stroke::Dashed,
             ));
         }
         series.push((
             format!("y ({name})"),
             decimate(&tr.t, &y),
             COLOURS[i % 6],
-            false,
+            Stroke::Solid,
         ));
         let yh = tr.yhat_of(i);
         if !yh.is_empty() {
@@ -172,30 +239,33 @@ fn draw<DB: DrawingBackend>(
                 format!("ŷ ({name})"),
                 decimate(&tr.t, &yh),
                 COLOURS[(i + 3) % 6],
-                true,
+                Stroke::Dashed,
             ));
         }
+        let axis = l.output_axis(i, &name);
+        let range = range(&all);
         panel(
             &areas[i],
+            k,
             &format!("output {name}"),
-            &name,
+            &axis,
             t_end,
-            range(&all),
+            range,
             series,
         )?;
     }
-    let us: Vec<Vec<f64>> = (0..m).map(|j| tr.u_of(j)).collect();
-    let all: Vec<&[f64]> = us.iter().map(|u| u.as_slice()).collect();
-    let series = us
-        .iter()
-        .enumerate()
-        .map(|(j, u)| {
-            let name = l.inputs.get(j).cloned().unwrap_or_else(|| format!("u{j}"));
-            (name, decimate(&tr.t, u), COLOURS[j % 6], false)
-        })
-        .collect();
     if m > 0 {
-        panel(&areas[p], "controls", "u", t_end, range(&all), series)?;
+        let us: Vec<Vec<f64>> = (0..m).map(|j| tr.u_of(j)).collect();
+        let all: Vec<&[f64]> = us.iter().map(|u| u.as_slice()).collect();
+        let series = us
+            .iter()
+            .enumerate()
+            .map(|(j, u)| {
+                let name = l.inputs.get(j).cloned().unwrap_or_else(|| format!("u{j}"));
+                (name, decimate(&tr.t, u), COLOURS[j % 6], Stroke::Solid)
+            })
+            .collect();
+        panel(&areas[p], k, "controls", "u", t_end, range(&all), series)?;
     }
     if tr.nxhat > 0 {
         let xs: Vec<Vec<f64>> = (0..tr.nxhat).map(|j| tr.xhat_of(j)).collect();
@@ -203,12 +273,22 @@ fn draw<DB: DrawingBackend>(
         let series = xs
             .iter()
             .enumerate()
-            .map(|(j, x)| (format!("x̂{j}"), decimate(&tr.t, x), COLOURS[j % 6], false))
+            .map(|(j, x)| {
+                // No precomposed x-hat glyph: the panel's title says these are estimates.
+                let name = l
+                    .estimates
+                    .get(j)
+                    .cloned()
+                    .unwrap_or_else(|| format!("x{j}"));
+                (name, decimate(&tr.t, x), COLOURS[j % 6], Stroke::Solid)
+            })
             .collect();
+        let last = panels(tr) - 1;
         panel(
-            &areas[panels(tr) - 1],
+            &areas[last],
+            k,
             "estimated states",
-            "x̂",
+            "estimate",
             t_end,
             range(&all),
             series,
@@ -236,26 +316,81 @@ pub fn check_extension(path: &Path) -> Result<(), String> {
     }
 }
 
-/// Writes the figure of `tr` to `path`: PNG for `.png`, SVG for `.svg`.
+/// The mean of each 2×2 block of an RGB image of 2w × 2h pixels: w × h pixels.
+fn downsample_2x(big: &[u8], w: usize, h: usize) -> Vec<u8> {
+    let mut small = vec![0u8; w * h * 3];
+    let bw = 2 * w;
+    for y in 0..h {
+        for x in 0..w {
+            for c in 0..3 {
+                let at = |yy: usize, xx: usize| big[(yy * bw + xx) * 3 + c] as u32;
+                let sum = at(2 * y, 2 * x)
+                    + at(2 * y, 2 * x + 1)
+                    + at(2 * y + 1, 2 * x)
+                    + at(2 * y + 1, 2 * x + 1);
+                small[(y * w + x) * 3 + c] = ((sum + 2) / 4) as u8;
+            }
+        }
+    }
+    small
+}
+
+/// Writes the figure of `tr` to `path`: PNG for `.png`, SVG for `.svg`. A PNG is drawn at
+/// twice its size and averaged down 2×2, which anti-aliases its lines and text (the bitmap
+/// backend draws neither smoothed); an SVG is smoothed by its viewer.
 pub fn plot(path: &Path, tr: &Trace, labels: &Labels) -> Result<(), String> {
     check_extension(path)?;
     // The backends report a path they cannot write as a debug dump: open it here first
     // for a plain message.
     std::fs::File::create(path).map_err(|e| e.to_string())?;
     register_font();
-    let size = (1000u32, 260 * panels(tr) as u32 + 40);
-    match path
+    let (w, h) = (1000u32, 260 * panels(tr) as u32 + 40);
+    let svg = path
         .extension()
         .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase)
-        .as_deref()
-    {
-        Some("png") => draw(
-            BitMapBackend::new(path, size).into_drawing_area(),
+        .is_some_and(|e| e.eq_ignore_ascii_case("svg"));
+    if svg {
+        return draw(
+            SVGBackend::new(path, (w, h)).into_drawing_area(),
+            1,
             tr,
             labels,
-        ),
-        Some("svg") => draw(SVGBackend::new(path, size).into_drawing_area(), tr, labels),
-        _ => Err("the plot file must end in .png or .svg".into()),
+        );
+    }
+    let mut big = vec![0u8; (4 * w * h * 3) as usize];
+    draw(
+        BitMapBackend::with_buffer(&mut big, (2 * w, 2 * h)).into_drawing_area(),
+        2,
+        tr,
+        labels,
+    )?;
+    let small = downsample_2x(&big, w as usize, h as usize);
+    let mut out = BitMapBackend::new(path, (w, h));
+    out.blit_bitmap((0, 0), (w, h), &small)
+        .map_err(|e| e.to_string())?;
+    out.present().map_err(|e| e.to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_hard_edge_comes_out_smoothed() {
+        // A 4×2 image: black, black, white, white per row, with the edge inside the
+        // second 2×2 block when shifted by one column: [b, w | w, w] → grey, white.
+        let px = |v: u8| [v, v, v];
+        let row: Vec<u8> = [0u8, 255, 255, 255].iter().flat_map(|&v| px(v)).collect();
+        let big = [row.clone(), row].concat();
+        let small = downsample_2x(&big, 2, 1);
+        assert_eq!(small, vec![128, 128, 128, 255, 255, 255]);
+    }
+
+    #[test]
+    fn ticks_drop_a_trailing_zero() {
+        assert_eq!(tick(&20.0), "20");
+        assert_eq!(tick(&0.25), "0.25");
+        assert_eq!(tick(&-1e-14), "0");
+        assert_eq!(tick(&2.5e-5), "2.5e-5");
     }
 }

@@ -95,6 +95,51 @@ fn simulate_case_loops() {
         std::fs::read_to_string(&svg).unwrap()
     };
     assert!(svg_text.contains("controls"), "the SVG carries its text");
+    // What a reader sees: the LQG's estimated states under the model's names (x_a =
+    // [y; Δx]) with the file's units, references and estimates dashed (many short
+    // strokes), and the legends in a column right of the plots, never over the data.
+    let heli = std::fs::read_to_string(root().join("examples/helicopter_lqg.toml")).unwrap();
+    let with_units = bad(
+        "heli_units.toml",
+        &heli.replace(
+            "output_names = [\"psi\", \"theta\"]",
+            "output_names = [\"psi\", \"theta\"]\noutput_units = [\"rad\", \"rad\"]\nstate_units = [\"rad\", \"rad\", \"rad/s\", \"rad/s\"]",
+        ),
+    );
+    let r = tiller(&[
+        "simulate",
+        with_units.to_str().unwrap(),
+        "--plot",
+        svg.to_str().unwrap(),
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let text = std::fs::read_to_string(&svg).unwrap();
+    for want in [
+        "psi (rad)",
+        "Δtheta_spd (rad/s)",
+        "ŷ (psi)",
+        "estimated states",
+    ] {
+        assert!(text.contains(want), "the figure lacks {want:?}");
+    }
+    assert!(
+        !text.contains("x̂0") && !text.contains("\n20.0\n"),
+        "default names or 20.0 ticks"
+    );
+    // Solid series are one polyline each; the dashed r and ŷ of two outputs add hundreds.
+    let polylines = text.matches("<polyline").count();
+    assert!(
+        polylines > 200,
+        "{polylines} polylines: the dashed series are not dashed"
+    );
+    // Legend texts start right of every plot area (the plots end 150 px before 1000).
+    let x_of = |label: &str| -> f64 {
+        let at = text.find(&format!("\n{label}\n</text>")).unwrap();
+        let tag = &text[text[..at].rfind("<text").unwrap()..at];
+        let x = tag.split("x=\"").nth(1).unwrap().split('"').next().unwrap();
+        x.parse().unwrap()
+    };
+    assert!(x_of("r (psi)") > 850.0 && x_of("Δtheta_spd (rad/s)") > 850.0);
     let _ = std::fs::remove_file(&svg);
     let r = tiller(&[
         "simulate",
