@@ -95,8 +95,139 @@ fn need_continuous(sys_domain: Domain, what: &'static str) -> Result<()> {
 /// let gd = ss2tf(&c2d(&g, 0.01, Method::Zoh).unwrap()).unwrap();
 /// assert!((gd.get(0, 0).den().coeffs()[1] + 0.99733).abs() < 1e-5);
 /// ```
+///
+/// Delays (MATLAB's `c2d` of a model with `InputDelay`/`OutputDelay`): a delay τ = d·Ts + ε
+/// (0 ≤ ε < Ts) becomes d whole samples of input (or output) delay. A fraction ε of an
+/// input delay stays in the rational part, exactly for held inputs (ZOH only): one state
+/// per such input holds its previous value, and x(k+1) = Φ x(k) + Γ₁ u'(k−1) + Γ₀ u'(k)
+/// with u'(k) = u(k − d), Γ₀ = ∫₀^(Ts−ε) e^(As) ds B and Γ₁ = e^(A(Ts−ε)) ∫₀^ε e^(As) ds B
+/// (Franklin, Powell & Workman, *Digital Control of Dynamic Systems*, §4.3.4). A fraction
+/// of an output delay is moved to the input of a SISO model and refused otherwise.
+///
+/// ```
+/// use tiller::discretize::{c2d, Method};
+/// use tiller::lti::{tf2ss, Domain, Tf};
+/// // e^(−0.25 s)/(s + 1) at Ts = 0.1: 2 whole samples and a fraction 0.05 s.
+/// let g = tf2ss(&Tf::new(&[1.0], &[1.0, 1.0], Domain::Continuous)?)?
+///     .with_delays(Some(vec![0.25]), None)?;
+/// let gd = c2d(&g, 0.1, Method::Zoh)?;
+/// assert_eq!((gd.n(), gd.input_delay()), (2, &[2.0][..]));
+/// assert!((gd.dcgain()?[(0, 0)] - 1.0).abs() < 1e-12);
+/// # Ok::<(), tiller::ModelError>(())
+/// ```
 pub fn c2d(sys: &StateSpace, ts: f64, method: Method) -> Result<StateSpace> {
     need_continuous(sys.domain(), "c2d")?;
+    Domain::discrete(ts)?;
+    if sys.has_delay() {
+        return c2d_delayed(sys, ts, method);
+    }
+    c2d_rational(sys, ts, method)
+}
+
+/// A delay of `tau` seconds as whole samples of `ts` and the fraction left (a fraction
+/// within roundoff of 0 or Ts counts as a whole sample).
+pub(crate) fn split_delay(tau: f64, ts: f64) -> (f64, f64) {
+    let mut d = (tau / ts).floor();
+    let mut eps = tau - d * ts;
+    if eps > ts * (1.0 - 1e-9) {
+        d += 1.0;
+        eps = 0.0;
+    } else if eps < ts * 1e-9 {
+        eps = 0.0;
+    }
+    (d, eps)
+}
+
+fn c2d_delayed(sys: &StateSpace, ts: f64, method: Method) -> Result<StateSpace> {
+    let (m, p) = (sys.m(), sys.p());
+    let mut tau_in = sys.input_delay().to_vec();
+    let mut tau_out = sys.output_delay().to_vec();
+    if m == 1 && p == 1 && split_delay(tau_out[0], ts).1 > 0.0 {
+        // SISO: an output delay is an input delay.
+        tau_in[0] += tau_out[0];
+        tau_out[0] = 0.0;
+    }
+    let mut d_out = Vec::with_capacity(p);
+    for (i, &t) in tau_out.iter().enumerate() {
+        let (d, eps) = split_delay(t, ts);
+        if eps > 0.0 {
+            return Err(ModelError::DelayNotRepresentable {
+                what: "c2d",
+                why: format!(
+                    "output_delay[{i}] = {t} s is not a whole number of samples of Ts = {ts} s; a MIMO model cannot move the fraction to its inputs (give it as input delays)"
+                ),
+            });
+        }
+        d_out.push(d);
+    }
+    let split: Vec<(f64, f64)> = tau_in.iter().map(|&t| split_delay(t, ts)).collect();
+    let d_in: Vec<f64> = split.iter().map(|s| s.0).collect();
+    let frac: Vec<usize> = (0..m).filter(|&j| split[j].1 > 0.0).collect();
+    if frac.is_empty() {
+        return c2d_rational(&sys.without_delays(), ts, method)?
+            .with_delays(Some(d_in), Some(d_out));
+    }
+    if method != Method::Zoh {
+        return Err(ModelError::MethodNotSupported {
+            what: "c2d of a delay that is not a whole number of samples",
+            method: method.name(),
+            supported: "zoh (exact for held inputs; or round the delay to whole samples)",
+        });
+    }
+    let (n, f) = (sys.n(), frac.len());
+    let (a, c, d) = (sys.a(), sys.c(), sys.d());
+    let (phi, mut gam) = expm_zoh(a, sys.b(), ts)?;
+    let mut ad = Mat::<f64>::zeros(n + f, n + f);
+    let mut bd = Mat::<f64>::zeros(n + f, m);
+    let mut cd = Mat::<f64>::zeros(p, n + f);
+    let mut dd = d.to_owned();
+    for (l, &j) in frac.iter().enumerate() {
+        let eps = split[j].1;
+        let bj = sys.b().subcols(j, 1);
+        let (e_rest, g0) = expm_zoh(a, bj, ts - eps)?;
+        let (_, g_eps) = expm_zoh(a, bj, eps)?;
+        let g1 = &e_rest * &g_eps;
+        for i in 0..n {
+            gam[(i, j)] = g0[(i, 0)];
+            ad[(i, n + l)] = g1[(i, 0)];
+        }
+        bd[(n + l, j)] = 1.0;
+        // At a sample the held input is still the previous one for the fraction ε: D
+        // acts on the stored value.
+        for i in 0..p {
+            cd[(i, n + l)] = d[(i, j)];
+            dd[(i, j)] = 0.0;
+        }
+    }
+    for i in 0..n {
+        for k in 0..n {
+            ad[(i, k)] = phi[(i, k)];
+        }
+        for j in 0..m {
+            bd[(i, j)] = gam[(i, j)];
+        }
+    }
+    for i in 0..p {
+        for k in 0..n {
+            cd[(i, k)] = c[(i, k)];
+        }
+    }
+    let mut states = sys.state_names().to_vec();
+    states.extend(
+        frac.iter()
+            .map(|&j| format!("{}(k-1)", sys.input_names()[j])),
+    );
+    StateSpace::new(ad, bd, cd, dd, Domain::discrete(ts)?)?
+        .with_names(
+            Some(states),
+            Some(sys.input_names().to_vec()),
+            Some(sys.output_names().to_vec()),
+        )?
+        .with_delays(Some(d_in), Some(d_out))
+}
+
+/// [`c2d`] of the rational part (the model has no delays).
+fn c2d_rational(sys: &StateSpace, ts: f64, method: Method) -> Result<StateSpace> {
     let domain = Domain::discrete(ts)?;
     let (n, m) = (sys.n(), sys.m());
     let (a, b, c, d) = (sys.a(), sys.b(), sys.c(), sys.d());
@@ -260,6 +391,15 @@ pub fn d2c(sys: &StateSpace, method: Method) -> Result<StateSpace> {
         needs: "discrete",
         got: "continuous".into(),
     })?;
+    // Whole-sample delays are d·Ts seconds (MATLAB's d2c keeps them the same way).
+    let secs = |v: &[f64]| v.iter().map(|d| d * ts).collect::<Vec<f64>>();
+    d2c_rational(sys, ts, method)?.with_delays(
+        Some(secs(sys.input_delay())),
+        Some(secs(sys.output_delay())),
+    )
+}
+
+fn d2c_rational(sys: &StateSpace, ts: f64, method: Method) -> Result<StateSpace> {
     let (n, m) = (sys.n(), sys.m());
     let (a, b, c, d) = (sys.a(), sys.b(), sys.c(), sys.d());
     match method {

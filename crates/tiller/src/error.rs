@@ -134,6 +134,39 @@ pub enum ModelError {
     /// A parameter of a method or a physical plant is out of range.
     #[error("{0}")]
     BadParameter(String),
+    /// A delay that is negative, not finite, or (discrete) not a whole number of samples.
+    #[error("{what}[{index}] = {value}: {why}")]
+    BadDelay {
+        /// `input_delay` or `output_delay`.
+        what: &'static str,
+        /// The channel.
+        index: usize,
+        /// The value given.
+        value: f64,
+        /// What a delay must be.
+        why: &'static str,
+    },
+    /// A delay list whose length is not the number of channels.
+    #[error("{what} has {got} entries, the model has {want} {channels}")]
+    DelayCount {
+        /// `input_delay` or `output_delay`.
+        what: &'static str,
+        /// Entries given.
+        got: usize,
+        /// Inputs or outputs of the model.
+        want: usize,
+        /// "inputs" or "outputs".
+        channels: &'static str,
+    },
+    /// An operation whose result cannot carry the model's delays as input or output
+    /// delays (a delay inside a feedback loop, between two models in series, ...).
+    #[error("{what}: {why}")]
+    DelayNotRepresentable {
+        /// The operation.
+        what: &'static str,
+        /// Where the delay is, and what to do.
+        why: String,
+    },
 }
 
 impl ModelError {
@@ -538,6 +571,9 @@ pub enum SimError {
         "the plant has a direct feedthrough D != 0 and the controller's u(k) depends on y(k): an algebraic loop (use a strictly proper controller such as the LQG, or a plant without D)"
     )]
     AlgebraicLoop,
+    /// A delayed plant the simulator's delay lines do not cover.
+    #[error("{0}")]
+    Delay(&'static str),
     /// [`crate::sim::simulate_fixed`] given a plant of other sizes.
     #[error(
         "simulate_fixed::<{}, {}, {}> was given a plant with {} states, {} inputs and {} outputs",
@@ -642,6 +678,19 @@ pub enum DesignError {
         design: &'static str,
         /// What was given.
         h: Option<f64>,
+    },
+    /// A state-space design on a model with input or output delays: its A, B, C are only
+    /// the rational part, so a state feedback would ignore the delay.
+    #[error(
+        "{design} needs the whole state: the model has delays (inputs {input:?}, outputs {output:?}); absorb_delay turns them into states (pade for a continuous model)"
+    )]
+    Delayed {
+        /// The design.
+        design: &'static str,
+        /// The input delays.
+        input: Vec<f64>,
+        /// The output delays.
+        output: Vec<f64>,
     },
     /// An error of the Riccati equation (or its data) underneath.
     #[error(transparent)]

@@ -51,6 +51,10 @@ pub fn run(path: &Path) -> Result<Output, CliError> {
         "obsv_rank": or,
         "stable": stable,
         "damping": damp.iter().map(|d| json!({"pole": out::complex(d.pole), "wn": out::num(d.wn), "zeta": out::num(d.zeta)})).collect::<Vec<_>>(),
+        // The delays (seconds, or samples when discrete); poles, zeros, DC gain and ranks
+        // are the rational part's, which the delays leave unchanged.
+        "input_delay": out::vec(sys.input_delay()),
+        "output_delay": out::vec(sys.output_delay()),
         "state_names": sys.state_names(),
         "input_names": sys.input_names(),
         "output_names": sys.output_names(),
@@ -74,6 +78,13 @@ pub fn run(path: &Path) -> Result<Output, CliError> {
         or,
         sys.n()
     );
+    if sys.has_delay() {
+        let _ = writeln!(
+            t,
+            "delays: {} (poles, zeros and DC gain below are the rational part's)",
+            super::convert::delay_text(&sys)
+        );
+    }
     let _ = writeln!(t, "\n{:>28}  {:>10}  {:>10}", "pole", "wn (rad/s)", "zeta");
     for d in &damp {
         let _ = writeln!(

@@ -35,6 +35,11 @@ fn render(model: &Model, method: Option<Method>) -> Output {
             for (k, m) in [("A", s.a()), ("B", s.b()), ("C", s.c()), ("D", s.d())] {
                 t.push_str(&out::section(k, m));
             }
+            if s.has_delay() {
+                json["input_delay"] = out::vec(s.input_delay());
+                json["output_delay"] = out::vec(s.output_delay());
+                let _ = writeln!(t, "{}", delay_text(s));
+            }
             Output { json, text: t }
         }
         Model::Tf(g) => {
@@ -52,6 +57,60 @@ fn render(model: &Model, method: Option<Method>) -> Output {
 
 fn tf_json(g: &TfMatrix) -> Value {
     json!({ "num": out::grid(&g.nums()), "den": out::grid(&g.dens()), "ts": ts_json(g.domain()) })
+}
+
+/// The delays of a model in words, with their units.
+pub fn delay_text(s: &tiller::lti::StateSpace) -> String {
+    let unit = if s.domain().is_discrete() {
+        "samples"
+    } else {
+        "s"
+    };
+    let list = |v: &[f64]| {
+        v.iter()
+            .map(|&d| out::fmt_num(d))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    format!(
+        "input delay [{}], output delay [{}] ({unit})",
+        list(s.input_delay()),
+        list(s.output_delay())
+    )
+}
+
+/// The transfer matrix as text; `delay` (p × m, the model's io delays) prefixes each
+/// delayed entry with z^-d or exp(-τ s), as MATLAB prints it.
+fn tf_text_delayed(g: &TfMatrix, delay: Option<&faer::Mat<f64>>) -> String {
+    let mut t = tf_text(g);
+    let Some(dm) = delay else { return t };
+    let discrete = g.domain().is_discrete();
+    let mut lines: Vec<String> = t.lines().map(String::from).collect();
+    for i in 0..g.p() {
+        for j in 0..g.m() {
+            let d = dm[(i, j)];
+            if d == 0.0 {
+                continue;
+            }
+            let prefix = if discrete {
+                format!("z^-{} · ", out::fmt_num(d))
+            } else {
+                format!("exp(-{} s) · ", out::fmt_num(d))
+            };
+            let line = &mut lines[1 + i * g.m() + j];
+            let body = line.trim_start().to_string();
+            let (label, rest) = match body.find("): (") {
+                Some(k) if g.p() * g.m() > 1 => {
+                    (body[..k + 3].to_string(), body[k + 3..].to_string())
+                }
+                _ => (String::new(), body.clone()),
+            };
+            *line = format!("  {label}{prefix}{rest}");
+        }
+    }
+    t = lines.join("\n");
+    t.push('\n');
+    t
 }
 
 fn tf_text(g: &TfMatrix) -> String {
@@ -150,12 +209,19 @@ pub fn run_d2c(path: &Path, method: Method) -> Result<Output, CliError> {
 pub fn run_tf(path: &Path) -> Result<Output, CliError> {
     let doc = Doc::load(path)?;
     let spec = parse_model(&doc)?;
-    let g = match &spec.model {
-        Model::Ss(s) => ss2tf(s).map_err(|e| CliError::at(&doc.file, "model", e))?,
-        Model::Tf(g) => g.clone(),
+    // A delayed model: the transfer matrix of its rational part, the delays beside it
+    // (MATLAB's ioDelay), so that no polynomial carries a 112-sample shift.
+    let (g, delay) = match &spec.model {
+        Model::Ss(s) => (
+            ss2tf(s).map_err(|e| CliError::at(&doc.file, "model", e))?,
+            s.has_delay().then(|| s.io_delay()),
+        ),
+        Model::Tf(g) => (g.clone(), None),
     };
+    let mut json = tf_json(&g);
+    json["delay"] = delay.as_ref().map_or(Value::Null, |d| out::mat(d.as_ref()));
     Ok(Output {
-        json: tf_json(&g),
-        text: tf_text(&g),
+        json,
+        text: tf_text_delayed(&g, delay.as_ref()),
     })
 }

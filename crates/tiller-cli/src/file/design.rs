@@ -69,6 +69,17 @@ pub fn parse_design(
     let kind = t
         .string("kind")?
         .ok_or_else(|| t.err("kind", format!("missing (one of: {})", KINDS.join(", "))))?;
+    if sys.has_delay() {
+        // Every kind is a state-space design: on the rational part alone it would not see
+        // the delay.
+        return Err(t.err(
+            "kind",
+            format!(
+                "\"{kind}\" needs the whole state, and the model has delays, {}: add absorb_delay = true to [model] to make them states",
+                crate::cmd::convert::delay_text(sys)
+            ),
+        ));
+    }
     let discrete = sys.domain().is_discrete();
     let (n, m, p) = (sys.n(), sys.m(), sys.p());
     let need = |k: &str, size: usize| -> Result<Mat<f64>, CliError> {

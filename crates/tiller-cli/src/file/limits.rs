@@ -33,9 +33,10 @@ pub const MAX_INTEGRATION_STEPS: f64 = 1e9;
 /// a random 600-state model did not finish in 10 minutes.
 pub const MAX_ORDER: usize = 500;
 
-/// Most whole samples of an exact sampled dead time: the sampled model holds the delay
-/// as a chain of states, d + 2 in all, within [`MAX_ORDER`].
-pub const MAX_DELAY_SAMPLES: usize = MAX_ORDER - 2;
+/// Most whole samples of a delay (an exact sampled dead time, `input_delay`,
+/// `output_delay`): the simulator's delay line keeps one number per sample, 80 MB here.
+/// Turned into states (`absorb_delay`), a delay counts against [`MAX_ORDER`].
+pub const MAX_DELAY_SAMPLES: usize = 10_000_000;
 
 /// `runs` and the total work of a run of `n_steps` samples (`substeps` RK4 steps each for
 /// a nonlinear plant), against the caps; the error names the key that sets the size.

@@ -89,6 +89,9 @@ const SS_KEYS: &[&str] = &[
     "output_names",
     "state_units",
     "output_units",
+    "input_delay",
+    "output_delay",
+    "absorb_delay",
     "discretize",
     "noise",
 ];
@@ -100,6 +103,9 @@ const TF_KEYS: &[&str] = &[
     "input_names",
     "output_names",
     "output_units",
+    "input_delay",
+    "output_delay",
+    "absorb_delay",
     "discretize",
 ];
 const PLANT_KEYS: &[&str] = &[
@@ -111,6 +117,7 @@ const PLANT_KEYS: &[&str] = &[
     "kinematics",
     "state_units",
     "output_units",
+    "absorb_delay",
 ];
 /// Physical plants `plant = ...` accepts.
 pub const PLANTS: &[&str] = &["fossen3dof", "fopdt"];
@@ -136,6 +143,7 @@ pub fn parse_model(doc: &Doc) -> Result<ModelSpec, CliError> {
     } else {
         return Err(doc.err("model", "needs a state-space model (a, b, ...), a transfer function (num, den) or a physical plant (plant = ...)"));
     };
+    let model = with_delays(&t, model)?;
     let noise = parse_noise(&t, &model, g.as_ref())?;
     // A plant sampled exactly by its own rule (fopdt with delay = "exact") is discrete
     // already: its `discretize` was the sample time.
@@ -167,6 +175,8 @@ pub fn parse_model(doc: &Doc) -> Result<ModelSpec, CliError> {
             (sd, Some(model))
         }
     };
+    check_delay_lines(&t, &model)?;
+    let (model, g) = absorb(&t, model, g)?;
     // Sizes only when units are given (a transfer matrix is realised for them).
     let sys_dims = (t.has("state_units") || t.has("output_units"))
         .then(|| model.to_ss().map(|s| (s.n(), s.p())).ok())
@@ -193,6 +203,73 @@ pub fn parse_model(doc: &Doc) -> Result<ModelSpec, CliError> {
         state_units,
         output_units,
     })
+}
+
+/// `input_delay`/`output_delay` (MATLAB's InputDelay/OutputDelay: seconds for a
+/// continuous model, whole samples for a discrete one) on the model; a transfer matrix
+/// given delays is realised as a state-space model to carry them.
+fn with_delays(t: &Table, model: Model) -> Result<Model, CliError> {
+    let (input, output) = (t.vector("input_delay")?, t.vector("output_delay")?);
+    if input.is_none() && output.is_none() {
+        return Ok(model);
+    }
+    let s = model
+        .to_ss()
+        .and_then(|s| s.with_delays(input, output))
+        .map_err(|e| CliError::at(&t.doc().file, "model", e))?;
+    Ok(Model::Ss(Box::new(s)))
+}
+
+/// The discrete model's delays against the delay-line cap (after any `discretize`).
+fn check_delay_lines(t: &Table, model: &Model) -> Result<(), CliError> {
+    let Model::Ss(s) = model else { return Ok(()) };
+    if !s.domain().is_discrete() {
+        return Ok(());
+    }
+    let cap = super::limits::MAX_DELAY_SAMPLES as f64;
+    for (key, v) in [
+        ("input_delay", s.input_delay()),
+        ("output_delay", s.output_delay()),
+    ] {
+        if let Some(d) = v.iter().copied().find(|&d| d > cap) {
+            return Err(t.err(
+                key,
+                format!("{d} samples is more than the {cap} a delay line may hold"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// `absorb_delay = true` (MATLAB's `absorbDelay`): the discrete model's delays become
+/// states, for a design that needs the whole state; `g` gets zero rows for them (the
+/// process noise drives the rational part).
+fn absorb(
+    t: &Table,
+    model: Model,
+    g: Option<Mat<f64>>,
+) -> Result<(Model, Option<Mat<f64>>), CliError> {
+    if !t.boolean("absorb_delay")?.unwrap_or(false) {
+        return Ok((model, g));
+    }
+    let Model::Ss(s) = &model else {
+        return Err(t.err("absorb_delay", "the model has no delays to absorb"));
+    };
+    if !s.domain().is_discrete() {
+        return Err(t.err(
+            "absorb_delay",
+            "a continuous delay has no finite realisation: add discretize = { ts = .., method = \"zoh\" } (or use pade)",
+        ));
+    }
+    let total: f64 = s.input_delay().iter().chain(s.output_delay()).sum();
+    super::limits::check_order(t, "absorb_delay", s.n() + total as usize)?;
+    let out = tiller::lti::absorb_delay(s).map_err(|e| CliError::at(&t.doc().file, "model", e))?;
+    // G defaults to I on the rational part's states, as before the delays were absorbed.
+    let g = g.unwrap_or_else(|| Mat::identity(s.n(), s.n()));
+    let g = Mat::from_fn(out.n(), g.ncols(), |i, j| {
+        if i < g.nrows() { g[(i, j)] } else { 0.0 }
+    });
+    Ok((Model::Ss(Box::new(out)), Some(g)))
 }
 
 /// A method name as accepted by `discretize.method` and `--method`.

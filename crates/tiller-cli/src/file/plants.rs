@@ -112,13 +112,13 @@ pub(super) fn parse_plant(t: &Table) -> Result<(StateSpace, Option<NonlinearPlan
                             format!("an exact sampled delay is ZOH, got \"{m}\""),
                         ));
                     }
-                    // The sampled dead time is a chain of states (one per sample).
+                    // The sampled dead time is a delay line (one number per sample).
                     let cap = super::limits::MAX_DELAY_SAMPLES;
                     if f.l / ts > cap as f64 {
                         return Err(p.err(
                             "l",
                             format!(
-                                "a dead time of {} s is {:.0} samples of Ts = {} s; an exact sampled delay is one state per sample, at most {cap} (use delay = \"pade\", or a longer ts)",
+                                "a dead time of {} s is {:.0} samples of Ts = {} s, more than the {cap} a delay line may hold (use a longer ts)",
                                 tiller::lti::Short(f.l),
                                 (f.l / ts).floor(),
                                 tiller::lti::Short(ts)

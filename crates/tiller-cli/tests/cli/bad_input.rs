@@ -542,10 +542,10 @@ fn resource_caps_answer_before_any_work() {
     let fopdt = std::fs::read_to_string(root().join("examples/bench_fopdt_step.toml")).unwrap();
     fails(
         "long_delay.toml",
-        &fopdt.replace("l = 1.1224", "l = 100.0"),
+        &fopdt.replace("l = 1.1224", "l = 1e6"),
         &["simulate"],
         2,
-        "model.params.l: a dead time of 100 s is 10000 samples of Ts = 0.01 s; an exact sampled delay is one state per sample, at most 498",
+        "model.params.l: a dead time of 1000000 s is 100000000 samples of Ts = 0.01 s, more than the 10000000 a delay line may hold",
     );
     // A 501-state model is refused at its `a`, before any O(n³) work.
     let n = 501;

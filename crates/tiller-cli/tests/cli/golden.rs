@@ -110,6 +110,90 @@ fn analyze_reports_a_rank_deficient_model() {
 }
 
 #[test]
+fn delays_are_model_attributes() {
+    // The FOPDT example: a 2-state rational part and 112 samples of input delay, not a
+    // degree-113 polynomial (whose DC gain came out as 539).
+    let (k, tau, ts) = (0.6365f64, 3.7412f64, 0.01f64);
+    let eps = 1.1224 - 1.12;
+    let a = (-ts / tau).exp();
+    let e = (-(ts - eps) / tau).exp();
+    let (b1, b2) = (k * (1.0 - e), k * (e - a));
+    let near =
+        |v: &Value, want: f64| (v.as_f64().unwrap() - want).abs() <= 1e-12 * want.abs().max(1.0);
+    let g = json_of(&["tf", "examples/bench_fopdt_step.toml", "--json"]);
+    assert_eq!(g["delay"][0][0], 112.0);
+    let (num, den) = (&g["num"][0][0], &g["den"][0][0]);
+    assert!(near(&num[0], b1) && near(&num[1], b2), "{num}");
+    assert!(
+        near(&den[0], 1.0) && near(&den[1], -a) && den[2] == 0.0,
+        "{den}"
+    );
+    let r = tiller(&["tf", "examples/bench_fopdt_step.toml"]);
+    assert!(
+        r.stdout
+            .contains("z^-112 · (0.0012917 z + 0.000407359) / (z^2 - 0.997331 z)"),
+        "{}",
+        r.stdout
+    );
+    let v = json_of(&["analyze", "examples/bench_fopdt_step.toml", "--json"]);
+    assert_eq!(
+        (v["n"].as_u64(), v["input_delay"][0].as_f64()),
+        (Some(2), Some(112.0))
+    );
+    assert!(near(&v["zeros"][0][0], -b2 / b1) && v["zeros"].as_array().unwrap().len() == 1);
+    assert!(near(&v["dcgain"][0][0], k));
+    let poles: Vec<f64> = v["poles"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p[0].as_f64().unwrap())
+        .collect();
+    assert!(poles.iter().any(|p| p.abs() < 1e-15) && poles.iter().any(|&p| (p - a).abs() < 1e-12));
+    // A design needs the delay as states: refused, naming the key that makes them.
+    let fopdt = std::fs::read_to_string(root().join("examples/bench_fopdt_step.toml")).unwrap();
+    let head = fopdt.split("[simulation]").next().unwrap();
+    fails(
+        "fopdt_dlqr.toml",
+        &format!("{head}[design]\nkind = \"dlqr\"\nq = [1, 1]\nr = [1]\n"),
+        &["design"],
+        2,
+        "design.kind: \"dlqr\" needs the whole state, and the model has delays, input delay [112], output delay [0] (samples): add absorb_delay = true",
+    );
+    // absorb_delay = true: 114 states (a shift chain, as the model was before delays were
+    // attributes) and the same step, to rounding.
+    let absorbed = bad(
+        "fopdt_absorbed.toml",
+        &fopdt.replace("[model.params]", "absorb_delay = true\n[model.params]"),
+    );
+    let r = tiller(&["simulate", absorbed.to_str().unwrap()]);
+    assert!(r.stdout.contains("n = 114, m = 1, p = 1"), "{}", r.stdout);
+    let y = |f: &str| {
+        json_of(&["simulate", f, "--json"])["y_final"][0]
+            .as_f64()
+            .unwrap()
+    };
+    let (ya, yd) = (
+        y(absorbed.to_str().unwrap()),
+        y("examples/bench_fopdt_step.toml"),
+    );
+    assert!((ya - yd).abs() < 1e-13, "{ya} vs {yd}");
+    let ss = bad(
+        "ss_delay.toml",
+        "[model]\na = [[-1.0]]\nb = [[1.0]]\nc = [[1.0]]\ninput_delay = [0.25]\ndiscretize = { ts = 0.1, method = \"zoh\" }\n",
+    );
+    let v = json_of(&["analyze", ss.to_str().unwrap(), "--json"]);
+    assert_eq!(
+        (v["n"].as_u64(), v["input_delay"][0].as_f64()),
+        (Some(2), Some(2.0))
+    );
+    rejects(
+        "neg_delay.toml",
+        "[model]\na = [[-1.0]]\nb = [[1.0]]\nc = [[1.0]]\ninput_delay = [-1]\n",
+        "model: input_delay[0] = -1: a delay must be finite and >= 0",
+    );
+}
+
+#[test]
 fn tables_by_default() {
     let r = tiller(&["analyze", "examples/usv_xg0_dlqr.toml"]);
     assert_eq!(r.code, 0);

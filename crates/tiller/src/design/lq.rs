@@ -97,6 +97,7 @@ pub fn lqr_with(p: &Problem, o: &Options) -> Result<Lq> {
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 pub fn lqr_sys(sys: &crate::lti::StateSpace, q: MatRef<f64>, r: MatRef<f64>) -> Result<Lq> {
+    super::no_delay(sys, "LQR")?;
     if sys.domain().is_discrete() {
         dlqr(sys.a(), sys.b(), q, r)
     } else {

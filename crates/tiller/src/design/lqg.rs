@@ -53,6 +53,7 @@ pub fn lqg_velocity(
     q_kf: Option<MatRef<f64>>,
     r_kf: MatRef<f64>,
 ) -> Result<LqgDesign> {
+    super::no_delay(sys, "the velocity-form LQG")?;
     if !sys.domain().is_discrete() {
         return Err(DesignError::Domain {
             design: "the velocity-form LQG",

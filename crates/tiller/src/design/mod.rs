@@ -27,6 +27,18 @@ pub fn row_major(m: MatRef<f64>) -> Vec<f64> {
         .collect()
 }
 
+/// A model without delays, or the error naming the design ([`DesignError::Delayed`]).
+pub(crate) fn no_delay(sys: &crate::lti::StateSpace, design: &'static str) -> Result<()> {
+    if sys.has_delay() {
+        return Err(crate::error::DesignError::Delayed {
+            design,
+            input: sys.input_delay().to_vec(),
+            output: sys.output_delay().to_vec(),
+        });
+    }
+    Ok(())
+}
+
 pub(crate) fn dims(
     name: &'static str,
     m: MatRef<f64>,

@@ -45,6 +45,7 @@ pub struct Dlqti {
 
 /// DLQT-I of a discrete model with output weight Q (p×p) and input weight R (m×m).
 pub fn dlqt_i(sys: &StateSpace, q: MatRef<f64>, r: MatRef<f64>) -> Result<Dlqti> {
+    super::no_delay(sys, "DLQT-I")?;
     if !sys.domain().is_discrete() {
         return Err(DesignError::Domain {
             design: "DLQT-I",
@@ -217,6 +218,7 @@ impl Lqi {
 
 /// LQI for a continuous or discrete model: Q is (n + p)×(n + p), R is m×m.
 pub fn lqi(sys: &StateSpace, q: MatRef<f64>, r: MatRef<f64>) -> Result<Lqi> {
+    super::no_delay(sys, "LQI")?;
     let (n, m, p) = (sys.n(), sys.m(), sys.p());
     super::dims("Q", q, n + p, n + p)?;
     super::dims("R", r, m, m)?;

@@ -77,7 +77,8 @@ pub fn minreal(sys: &StateSpace, rtol: Option<f64>) -> Result<StateSpace> {
         sys.input_names().to_vec(),
         sys.output_names().to_vec(),
     );
-    Ok(out)
+    // Removing states that are not driven or not seen leaves the channels' delays.
+    Ok(out.keep_delays_of(sys))
 }
 
 /// Coefficients below this fraction of the largest are roundoff of an exact zero.
@@ -122,7 +123,7 @@ fn channel_tf(sys: &StateSpace, i: usize, j: usize, rtol: f64) -> Result<Tf> {
             })
             .collect(),
     );
-    Tf::from_polys(num, den.cleaned(0.0), sys.domain())
+    Tf::from_polys(num, den.cleaned(COEFF_RTOL), sys.domain())
 }
 
 /// The transfer matrix of a state-space model, exact per channel: each SISO channel is

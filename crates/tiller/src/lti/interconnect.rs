@@ -1,5 +1,7 @@
 //! Series, parallel, feedback and append connections of state-space models.
-//! Each checks that the domains agree and the dimensions fit.
+//! Each checks that the domains agree and the dimensions fit, and carries the models'
+//! input and output delays where they stay input and output delays; where a delay would
+//! end up inside the connection (MATLAB's internal delays) it is an error that says so.
 
 use super::StateSpace;
 use crate::error::{ModelError, Result};
@@ -45,13 +47,30 @@ pub fn series(s1: &StateSpace, s2: &StateSpace) -> Result<StateSpace> {
     let b = vcat(s1.b(), (s2.b() * s1.d()).as_ref());
     let c = hcat((s2.d() * s1.c()).as_ref(), s2.c());
     let d = s2.d() * s1.d();
+    // A delay between the two commutes with s1 when it is the same on every channel: it
+    // then joins s1's input delays.
+    let inner: Vec<f64> = (0..s1.p())
+        .map(|j| s1.output_delay()[j] + s2.input_delay()[j])
+        .collect();
+    let tau = inner.first().copied().unwrap_or(0.0);
+    if inner.iter().any(|&t| t != tau) {
+        return Err(ModelError::DelayNotRepresentable {
+            what: "series",
+            why: format!(
+                "the delays between the two models differ by channel ({inner:?}): they would be internal delays (absorb_delay or pade them first)"
+            ),
+        });
+    }
     let mut out = StateSpace::new(a, b, c, d, s1.domain())?;
     out.set_names_unchecked(
         concat(s1.state_names(), s2.state_names()),
         s1.input_names().to_vec(),
         s2.output_names().to_vec(),
     );
-    Ok(out)
+    out.with_delays(
+        Some(s1.input_delay().iter().map(|t| t + tau).collect()),
+        Some(s2.output_delay().to_vec()),
+    )
 }
 
 /// `parallel(s1, s2)`: the same input drives both, outputs add (y = (s1 + s2) u).
@@ -63,13 +82,19 @@ pub fn parallel(s1: &StateSpace, s2: &StateSpace) -> Result<StateSpace> {
     let b = vcat(s1.b(), s2.b());
     let c = hcat(s1.c(), s2.c());
     let d = s1.d() + s2.d();
+    if s1.input_delay() != s2.input_delay() || s1.output_delay() != s2.output_delay() {
+        return Err(ModelError::DelayNotRepresentable {
+            what: "parallel",
+            why: "the two models' input or output delays differ: the sum would need internal delays (absorb_delay or pade them first)".into(),
+        });
+    }
     let mut out = StateSpace::new(a, b, c, d, s1.domain())?;
     out.set_names_unchecked(
         concat(s1.state_names(), s2.state_names()),
         s1.input_names().to_vec(),
         s1.output_names().to_vec(),
     );
-    Ok(out)
+    Ok(out.keep_delays_of(s1))
 }
 
 /// Sign of the feedback connection.
@@ -94,6 +119,17 @@ pub enum FeedbackSign {
 /// ```
 pub fn feedback(s1: &StateSpace, s2: &StateSpace, sign: FeedbackSign) -> Result<StateSpace> {
     s1.domain().check_same(&s2.domain())?;
+    if s1.has_delay() || s2.has_delay() {
+        let fix = if s1.domain().is_discrete() {
+            "absorb_delay turns a discrete delay into states"
+        } else {
+            "approximate a continuous delay by pade, or sample the loop first"
+        };
+        return Err(ModelError::DelayNotRepresentable {
+            what: "feedback",
+            why: format!("a delay inside a feedback loop is not an input or output delay ({fix})"),
+        });
+    }
     dims(
         "feedback: inputs of the feedback path vs outputs of the forward path",
         s2.m(),
@@ -150,5 +186,8 @@ pub fn append(s1: &StateSpace, s2: &StateSpace) -> Result<StateSpace> {
         concat(s1.input_names(), s2.input_names()),
         concat(s1.output_names(), s2.output_names()),
     );
-    Ok(out)
+    out.with_delays(
+        Some([s1.input_delay(), s2.input_delay()].concat()),
+        Some([s1.output_delay(), s2.output_delay()].concat()),
+    )
 }

@@ -1,17 +1,20 @@
 //! Linear time-invariant models: state space ([`StateSpace`]), SISO transfer functions
 //! ([`Tf`]) and transfer matrices ([`TfMatrix`]), conversions between them, minimal
-//! realisation and interconnection.
+//! realisation and interconnection; input and output delays as model attributes
+//! (MATLAB's `InputDelay`/`OutputDelay`), turned into states by [`absorb_delay`].
 //!
 //! Every model carries its [`Domain`]; every operation that combines two models checks
 //! that the domains agree (two discrete models must have the same sample time).
 
 mod convert;
+mod delay;
 mod interconnect;
 mod poly;
 mod statespace;
 mod tf;
 
 pub use convert::{MINREAL_TOL, minreal, ss2tf, tf2ss, tfm2ss};
+pub use delay::absorb_delay;
 pub use interconnect::{FeedbackSign, append, feedback, parallel, series};
 pub use poly::Poly;
 pub use statespace::{Short, StateSpace, fmt_complex};

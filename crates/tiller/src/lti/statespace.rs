@@ -37,6 +37,9 @@ pub struct StateSpace {
     state_names: Arc<[String]>,
     input_names: Arc<[String]>,
     output_names: Arc<[String]>,
+    // MATLAB's InputDelay/OutputDelay: seconds (continuous) or whole samples (discrete).
+    input_delay: Arc<[f64]>,
+    output_delay: Arc<[f64]>,
 }
 
 fn check_finite(name: &'static str, m: MatRef<f64>) -> Result<()> {
@@ -109,6 +112,8 @@ impl StateSpace {
             state_names: default_names("x", n).into(),
             input_names: default_names("u", m).into(),
             output_names: default_names("y", p).into(),
+            input_delay: vec![0.0; m].into(),
+            output_delay: vec![0.0; p].into(),
         })
     }
 
@@ -214,6 +219,120 @@ impl StateSpace {
         &self.output_names
     }
 
+    /// Input delays (MATLAB's `InputDelay`), one per input: seconds for a continuous
+    /// model, whole samples for a discrete one; input j acts as u_j(t − τ_j).
+    pub fn input_delay(&self) -> &[f64] {
+        &self.input_delay
+    }
+
+    /// Output delays (MATLAB's `OutputDelay`), one per output, in the same units.
+    pub fn output_delay(&self) -> &[f64] {
+        &self.output_delay
+    }
+
+    /// True when any input or output delay is not zero. A, B, C, D are then the model's
+    /// rational part: poles, zeros, DC gain and ranks are those of the rational part,
+    /// which the delays do not change (a delay is an all-pass of unit gain).
+    pub fn has_delay(&self) -> bool {
+        self.input_delay
+            .iter()
+            .chain(self.output_delay.iter())
+            .any(|&d| d != 0.0)
+    }
+
+    /// The delay of each channel, output i from input j: `output_delay[i] + input_delay[j]`
+    /// (MATLAB's total `ioDelay` of a state-space model).
+    pub fn io_delay(&self) -> Mat<f64> {
+        Mat::from_fn(self.p(), self.m(), |i, j| {
+            self.output_delay[i] + self.input_delay[j]
+        })
+    }
+
+    /// The same model with input delays `input` (m entries) and output delays `output`
+    /// (p entries); `None` keeps the current ones. Each must be finite and ≥ 0, and a
+    /// whole number of samples for a discrete model (the fractional part of a sampled
+    /// continuous delay belongs to the rational part: see [`crate::discretize::c2d`]).
+    ///
+    /// ```
+    /// use tiller::lti::{Domain, StateSpace};
+    /// use tiller::linalg::diag;
+    /// let g = StateSpace::new(diag(&[0.9]), diag(&[0.1]), diag(&[1.0]), diag(&[0.0]), Domain::Discrete(0.1))?
+    ///     .with_delays(Some(vec![3.0]), None)?;
+    /// assert_eq!(g.input_delay(), &[3.0]);
+    /// assert!((g.dcgain()?[(0, 0)] - 1.0).abs() < 1e-14); // the rational part's
+    /// assert!(g.clone().with_delays(Some(vec![2.5]), None).is_err()); // not whole samples
+    /// # Ok::<(), tiller::ModelError>(())
+    /// ```
+    pub fn with_delays(
+        mut self,
+        input: Option<Vec<f64>>,
+        output: Option<Vec<f64>>,
+    ) -> Result<Self> {
+        let discrete = self.domain.is_discrete();
+        for (what, given, want, channels, slot) in [
+            (
+                "input_delay",
+                input,
+                self.b.ncols(),
+                "inputs",
+                &mut self.input_delay,
+            ),
+            (
+                "output_delay",
+                output,
+                self.c.nrows(),
+                "outputs",
+                &mut self.output_delay,
+            ),
+        ] {
+            let Some(v) = given else { continue };
+            if v.len() != want {
+                return Err(ModelError::DelayCount {
+                    what,
+                    got: v.len(),
+                    want,
+                    channels,
+                });
+            }
+            for (index, &value) in v.iter().enumerate() {
+                let why = if !value.is_finite() || value < 0.0 {
+                    Some("a delay must be finite and >= 0")
+                } else if discrete && value.fract() != 0.0 {
+                    Some("a discrete model's delay is a whole number of samples")
+                } else {
+                    None
+                };
+                if let Some(why) = why {
+                    return Err(ModelError::BadDelay {
+                        what,
+                        index,
+                        value,
+                        why,
+                    });
+                }
+            }
+            *slot = v.into();
+        }
+        Ok(self)
+    }
+
+    /// The rational part alone: the same A, B, C, D and names, no delays.
+    pub fn without_delays(&self) -> StateSpace {
+        let mut s = self.clone();
+        s.input_delay = vec![0.0; self.m()].into();
+        s.output_delay = vec![0.0; self.p()].into();
+        s
+    }
+
+    /// Copies `other`'s delays (same channels): for operations that keep the inputs and
+    /// outputs (a minimal realisation, a change of state coordinates).
+    pub(crate) fn keep_delays_of(mut self, other: &StateSpace) -> StateSpace {
+        debug_assert!(self.m() == other.m() && self.p() == other.p());
+        self.input_delay = other.input_delay.clone();
+        self.output_delay = other.output_delay.clone();
+        self
+    }
+
     /// The same dynamics in another domain (used by discretisation), names kept.
     pub(crate) fn rebuild(
         &self,
@@ -232,10 +351,14 @@ impl StateSpace {
                 default_names(prefix, k).into()
             }
         };
+        // Delays are not kept: their units change with the domain, so each operation
+        // states what becomes of them.
         Ok(StateSpace {
             state_names: keep(&self.state_names, "x", a.nrows()),
             input_names: keep(&self.input_names, "u", b.ncols()),
             output_names: keep(&self.output_names, "y", c.nrows()),
+            input_delay: vec![0.0; b.ncols()].into(),
+            output_delay: vec![0.0; c.nrows()].into(),
             a,
             b,
             c,

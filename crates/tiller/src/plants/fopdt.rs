@@ -63,72 +63,48 @@ impl Fopdt {
     }
 
     /// The exact discrete model at sample time `ts` with the input held between samples
-    /// (ZOH), the dead time included exactly: with L = d·Ts + ε (0 ≤ ε < Ts) and
-    /// a = e^(−Ts/τ) and e = e^(−(Ts−ε)/τ),
-    /// y(k+1) = a y(k) + K (1 − e) u(k−d) + K (e − a) u(k−d−1). The state is
-    /// [y(k), u(k−1), …, u(k−D)], D = d + 1 when ε > 0 (else d): the delay line a device
-    /// would keep.
+    /// (ZOH): with L = d·Ts + ε (0 ≤ ε < Ts), a = e^(−Ts/τ) and e = e^(−(Ts−ε)/τ),
+    /// y(k+1) = a y(k) + K (1 − e) u(k−d) + K (e − a) u(k−d−1). The d whole samples are
+    /// the model's input delay (a delay line, as MATLAB's `c2d` gives `InputDelay`); the
+    /// fraction ε stays in the rational part, whose state is [y(k), u(k−d−1)] (just y(k)
+    /// when ε = 0): (K(1 − e) z + K(e − a)) / (z (z − a)) · z^(−d).
+    /// [`crate::lti::absorb_delay`] turns the delay into states when a design needs them.
     ///
     /// ```
     /// use tiller::plants::Fopdt;
     /// // L = 2 Ts exactly: a unit step shows at the output from k = 3 (one for the lag).
     /// let g = Fopdt::new(1.0, 1.0, 0.2)?.sampled(0.1)?;
+    /// assert_eq!((g.n(), g.input_delay()), (1, &[2.0][..]));
     /// let tr = tiller::sim::step_response(&g, 0, 5)?;
     /// assert_eq!(&tr.y[..3], &[0.0, 0.0, 0.0]);
     /// assert!((tr.y[3] - (1.0 - (-0.1f64).exp())).abs() < 1e-15);
     /// # Ok::<(), Box<dyn std::error::Error>>(())
     /// ```
     pub fn sampled(&self, ts: f64) -> Result<StateSpace> {
-        if !(ts.is_finite() && ts > 0.0) {
+        if !crate::lti::valid_ts(ts) {
             return Err(ModelError::BadParameter(format!(
-                "fopdt: the sample time must be positive, got {ts}"
+                "fopdt: the sample time must be positive, got {}",
+                crate::lti::Short(ts)
             )));
         }
-        // d whole samples and the fraction ε; a fraction within roundoff of 0 or Ts is one.
-        let q = self.l / ts;
-        let mut d = q.floor();
-        let mut eps = self.l - d * ts;
-        if eps > ts * (1.0 - 1e-9) {
-            d += 1.0;
-            eps = 0.0;
-        } else if eps < ts * 1e-9 {
-            eps = 0.0;
-        }
-        if d > 10_000.0 {
-            return Err(ModelError::BadParameter(format!(
-                "fopdt: a dead time of {d} samples is too long (at most 10000)"
-            )));
-        }
-        let d = d as usize;
+        let (d, eps) = crate::discretize::split_delay(self.l, ts);
         let a = (-ts / self.tau).exp();
         let e = (-(ts - eps) / self.tau).exp();
         let (b1, b2) = (self.k * (1.0 - e), self.k * (e - a));
-        let nd = d + usize::from(eps > 0.0);
-        let n = 1 + nd;
+        let frac = eps > 0.0;
+        let n = 1 + usize::from(frac);
         let mut am = Mat::<f64>::zeros(n, n);
         let mut bm = Mat::<f64>::zeros(n, 1);
         am[(0, 0)] = a;
-        // u(k−j) is the input for j = 0 and the state entry j otherwise.
-        let mut add = |j: usize, v: f64| {
-            if j == 0 {
-                bm[(0, 0)] += v;
-            } else {
-                am[(0, j)] += v;
-            }
-        };
-        add(d, b1);
-        if eps > 0.0 {
-            add(d + 1, b2);
-        }
-        if nd > 0 {
+        bm[(0, 0)] = b1;
+        if frac {
+            am[(0, 1)] = b2;
             bm[(1, 0)] = 1.0;
-            for j in 2..n {
-                am[(j, j - 1)] = 1.0;
-            }
         }
         let mut cm = Mat::<f64>::zeros(1, n);
         cm[(0, 0)] = 1.0;
-        StateSpace::new(am, bm, cm, Mat::zeros(1, 1), Domain::Discrete(ts))
+        StateSpace::new(am, bm, cm, Mat::zeros(1, 1), Domain::Discrete(ts))?
+            .with_delays(Some(vec![d]), None)
     }
 }
 
@@ -217,6 +193,8 @@ mod tests {
         let f = Fopdt::new(1.0, 1.0, 0.1).unwrap();
         assert!(f.pade(0).is_err() && f.pade(11).is_err());
         assert!(f.sampled(0.0).is_err());
-        assert!(Fopdt::new(1.0, 1.0, 1e6).unwrap().sampled(1e-3).is_err());
+        // A long dead time is a long delay line, not 10⁹ states.
+        let g = Fopdt::new(1.0, 1.0, 1e6).unwrap().sampled(1e-3).unwrap();
+        assert_eq!((g.n(), g.input_delay()), (1, &[1e9][..]));
     }
 }

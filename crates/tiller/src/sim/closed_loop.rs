@@ -2,7 +2,7 @@
 //! every sample handed to a [`Sink`]. One entry, [`simulate`]; [`simulate_fixed`] for a
 //! plant size known at compile time that [`simulate`] does not pick itself.
 
-use super::plant::{Buf, DynPlant, FixedPlant, PlantKernel, col_major};
+use super::plant::{Buf, Delayed, DynPlant, FixedPlant, PlantKernel, col_major};
 use super::{Feedback, Limits, Outcome, Plant, Scenario, ode};
 use crate::error::SimError;
 use crate::lti::StateSpace;
@@ -161,6 +161,10 @@ fn run_plant(
                     Ok(run_loop(&pr, &mut kern, ctrl, sc, sink))
                 }};
             }
+            if sys.has_delay() {
+                let mut kern = Delayed::new(&sys, sc.n_steps);
+                return Ok(run_loop(&pr, &mut kern, ctrl, sc, sink));
+            }
             match (sys.n(), sys.m(), sys.p()) {
                 (1, 1, 1) => fixed!(1, 1, 1),
                 (3, 3, 3) => fixed!(3, 3, 3),
@@ -282,6 +286,15 @@ pub fn simulate_general(
     sink: &mut dyn Sink,
 ) -> Result<Outcome, SimError> {
     let pr = prepare(plant, ctrl, sc)?;
+    if plant.has_delay() {
+        return Ok(run_loop(
+            &pr,
+            &mut Delayed::new(plant, sc.n_steps),
+            ctrl,
+            sc,
+            sink,
+        ));
+    }
     Ok(run_loop(&pr, &mut DynPlant::new(plant), ctrl, sc, sink))
 }
 
@@ -394,6 +407,16 @@ pub(super) fn prepare<C: Controller<f64> + ?Sized>(
     let (n, m, p) = (plant.n(), plant.m(), plant.p());
     check_sizes((n, m, p), ctrl, sc)?;
     let has_d = (0..p).any(|i| (0..m).any(|j| plant.d()[(i, j)] != 0.0));
+    if has_d && plant.has_delay() {
+        return Err(SimError::Delay(
+            "a delayed plant with a direct feedthrough D != 0 is not simulated with delay lines: absorb_delay it first",
+        ));
+    }
+    if plant.has_delay() && sc.feedback != Feedback::Output {
+        return Err(SimError::Delay(
+            "state feedback on a delayed plant reads only its rational part: absorb_delay the plant (and design on it) so the controller sees the delayed inputs as states",
+        ));
+    }
     if has_d && sc.feedback == Feedback::Output {
         let mut probe = vec![0.0; m];
         if !ctrl.control_ahead(&vec![0.0; ctrl.n_references()], &mut probe) {
@@ -474,6 +497,11 @@ pub fn simulate_fixed<
     sc: &Scenario,
     sink: &mut S,
 ) -> Result<Outcome, SimError> {
+    if plant.has_delay() {
+        return Err(SimError::Delay(
+            "simulate_fixed has no delay lines: use simulate, or absorb_delay the plant",
+        ));
+    }
     let mut kern = FixedPlant::<N, M, P>::new(plant).ok_or(SimError::FixedSizes {
         want: (N, M, P),
         got: (plant.n(), plant.m(), plant.p()),

@@ -10,8 +10,9 @@ use crate::signal::{Cursor, Profile, Sink, Trace};
 /// Open-loop run of a discrete plant (MATLAB's and python-control's `lsim`): the input
 /// profile `u` (m channels; steps, ramps or CSV samples, see [`Profile`]) from `x0`,
 /// y(k) = C x(k) + D u(k), x(k+1) = A x(k) + B u(k), for k = 0 … N − 1 into `sink` (the
-/// sink's reference is empty). Direct feedthrough D is included. A NaN/Inf stops the run
-/// at that sample. A continuous plant must be sampled first: `c2d(.., ts, Method::Zoh)`
+/// sink's reference is empty). Direct feedthrough D is included. Input and output delays
+/// run as delay lines: the rational part sees u(k − d_j) and y_i(k) is its output
+/// d_i samples before (zero before the start). A NaN/Inf stops the run at that sample. A continuous plant must be sampled first: `c2d(.., ts, Method::Zoh)`
 /// is exact for inputs held between samples.
 pub fn lsim_with<S: Sink + ?Sized>(
     plant: &StateSpace,
@@ -48,17 +49,35 @@ pub fn lsim_with<S: Sink + ?Sized>(
     let (mut xn, mut y) = (vec![0.0; n], vec![0.0; p]);
     let mut cur = Cursor::new();
     let finite = |v: &[f64]| v.iter().all(|e| e.is_finite());
+    let delayed = plant.has_delay();
+    let mut lines = (
+        super::plant::DelayLines::new(plant.input_delay(), n_steps),
+        super::plant::DelayLines::new(plant.output_delay(), n_steps),
+    );
+    let mut applied = vec![0.0; m];
     for k in 0..n_steps {
         let t = k as f64 * ts;
-        u.fill(&mut cur, t, &mut z[n..]);
+        if delayed {
+            // The input applied now (kept: the profile writes only where it changes) is
+            // what the sink records; the rational part gets it late.
+            u.fill(&mut cur, t, &mut applied);
+            z[n..].copy_from_slice(&applied);
+            lines.0.shift(&mut z[n..]);
+        } else {
+            u.fill(&mut cur, t, &mut z[n..]);
+        }
         tiller_core::gemv(&cd, &z, &mut y, false);
+        if delayed {
+            lines.1.shift(&mut y);
+        }
         if !(finite(&z) && finite(&y)) {
             return Ok(Outcome {
                 steps: k,
                 diverged_at: Some(k),
             });
         }
-        sink.sample(t, &[], &y, &z[n..], &z[..n]);
+        let input = if delayed { &applied[..] } else { &z[n..] };
+        sink.sample(t, &[], &y, input, &z[..n]);
         tiller_core::gemv(&ab, &z, &mut xn, false);
         for (xi, v) in z.iter_mut().zip(&xn) {
             *xi = tiller_core::Real::flush_subnormal(*v);

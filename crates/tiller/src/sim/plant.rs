@@ -144,8 +144,8 @@ pub(super) trait PlantKernel {
     type U: Buf;
     type Y: Buf;
     fn zeros(&self) -> (Self::X, Self::U, Self::Y);
-    /// y ← C x.
-    fn output(&self, x: &Self::X, y: &mut Self::Y);
+    /// y ← C x (once per sample: a delayed plant's output line moves on).
+    fn output(&mut self, x: &Self::X, y: &mut Self::Y);
     /// xn ← A x + B v, summed as one product [A | B] [x; v].
     fn advance(&mut self, x: &Self::X, v: &Self::U, xn: &mut Self::X);
 }
@@ -181,7 +181,7 @@ impl PlantKernel for DynPlant {
         (vec![0.0; n], vec![0.0; m], vec![0.0; p])
     }
     #[inline(always)]
-    fn output(&self, x: &Vec<f64>, y: &mut Vec<f64>) {
+    fn output(&mut self, x: &Vec<f64>, y: &mut Vec<f64>) {
         tiller_core::gemv_inline(&self.c, x, y, false);
     }
     #[inline(always)]
@@ -234,7 +234,7 @@ impl<const N: usize, const M: usize, const P: usize> PlantKernel for FixedPlant<
         ([0.0; N], [0.0; M], [0.0; P])
     }
     #[inline(always)]
-    fn output(&self, x: &[f64; N], y: &mut [f64; P]) {
+    fn output(&mut self, x: &[f64; N], y: &mut [f64; P]) {
         tiller_core::gemv_fixed(&self.c, x, y, false);
     }
     #[inline(always)]
@@ -248,6 +248,79 @@ impl<const N: usize, const M: usize, const P: usize> PlantKernel for FixedPlant<
         };
         // Columns starts a sum from its first product, gemv from +0, so an exact zero may
         // come out as −0 here; the loop's flush of subnormals maps it to +0, as gemv's.
+    }
+}
+
+/// One delay line per channel (the plant's input or output delays): [`DelayLines::shift`]
+/// replaces each value by the one given d samples before (zero before the run), O(1)
+/// per sample. A line is never longer than the run: a delay past its end only ever
+/// returns the initial zeros.
+pub(crate) struct DelayLines {
+    lines: Vec<(Vec<f64>, usize)>,
+}
+
+impl DelayLines {
+    /// Lines for `delays` (whole samples) over a run of `horizon` samples.
+    pub(crate) fn new(delays: &[f64], horizon: usize) -> DelayLines {
+        DelayLines {
+            lines: delays
+                .iter()
+                .map(|&d| (vec![0.0; (d as usize).min(horizon)], 0))
+                .collect(),
+        }
+    }
+
+    /// v[j] ← the value v[j] had d_j calls ago; the new value is kept.
+    #[inline(always)]
+    pub(crate) fn shift(&mut self, v: &mut [f64]) {
+        for ((buf, pos), x) in self.lines.iter_mut().zip(v.iter_mut()) {
+            if buf.is_empty() {
+                continue;
+            }
+            core::mem::swap(&mut buf[*pos], x);
+            *pos = if *pos + 1 == buf.len() { 0 } else { *pos + 1 };
+        }
+    }
+}
+
+/// [`DynPlant`] behind the plant's input and output delay lines: A, B, C act on the
+/// rational part, the inputs reach it d samples late and its outputs leave d samples
+/// late.
+pub(super) struct Delayed {
+    inner: DynPlant,
+    input: DelayLines,
+    output: DelayLines,
+    v: Vec<f64>,
+}
+
+impl Delayed {
+    pub(super) fn new(plant: &StateSpace, horizon: usize) -> Delayed {
+        Delayed {
+            inner: DynPlant::new(plant),
+            input: DelayLines::new(plant.input_delay(), horizon),
+            output: DelayLines::new(plant.output_delay(), horizon),
+            v: vec![0.0; plant.m()],
+        }
+    }
+}
+
+impl PlantKernel for Delayed {
+    type X = Vec<f64>;
+    type U = Vec<f64>;
+    type Y = Vec<f64>;
+    fn zeros(&self) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+        self.inner.zeros()
+    }
+    #[inline(always)]
+    fn output(&mut self, x: &Vec<f64>, y: &mut Vec<f64>) {
+        self.inner.output(x, y);
+        self.output.shift(y);
+    }
+    #[inline(always)]
+    fn advance(&mut self, x: &Vec<f64>, v: &Vec<f64>, xn: &mut Vec<f64>) {
+        self.v.copy_from_slice(v);
+        self.input.shift(&mut self.v);
+        self.inner.advance(x, &self.v, xn);
     }
 }
 
