@@ -91,6 +91,7 @@ const SS_KEYS: &[&str] = &[
     "output_units",
     "input_delay",
     "output_delay",
+    "io_delay",
     "absorb_delay",
     "discretize",
     "noise",
@@ -105,6 +106,7 @@ const TF_KEYS: &[&str] = &[
     "output_units",
     "input_delay",
     "output_delay",
+    "io_delay",
     "absorb_delay",
     "discretize",
 ];
@@ -210,12 +212,22 @@ pub fn parse_model(doc: &Doc) -> Result<ModelSpec, CliError> {
 /// given delays is realised as a state-space model to carry them.
 fn with_delays(t: &Table, model: Model) -> Result<Model, CliError> {
     let (input, output) = (t.vector("input_delay")?, t.vector("output_delay")?);
-    if input.is_none() && output.is_none() {
+    let io = t.matrix("io_delay")?;
+    if io.is_some() && (input.is_some() || output.is_some()) {
+        return Err(t.err(
+            "io_delay",
+            "give io_delay or input_delay/output_delay, not both",
+        ));
+    }
+    if input.is_none() && output.is_none() && io.is_none() {
         return Ok(model);
     }
     let s = model
         .to_ss()
-        .and_then(|s| s.with_delays(input, output))
+        .and_then(|s| match &io {
+            Some(io) => s.with_io_delay(io.as_ref()),
+            None => s.with_delays(input, output),
+        })
         .map_err(|e| CliError::at(&t.doc().file, "model", e))?;
     Ok(Model::Ss(Box::new(s)))
 }

@@ -186,6 +186,33 @@ fn delays_are_model_attributes() {
         (v["n"].as_u64(), v["input_delay"][0].as_f64()),
         (Some(2), Some(2.0))
     );
+    // MATLAB's ioDelay on a transfer matrix: split into input and output delays when it
+    // can be, refused (naming the entry) when it would need internal delays.
+    let tfm = |io: &str| {
+        format!(
+            "[model]\nnum = [[[1.0], [2.0]], [[3.0], [4.0]]]\nden = [[[1.0, 1.0], [1.0, 2.0]], [[1.0, 3.0], [1.0, 4.0]]]\nio_delay = {io}\n"
+        )
+    };
+    let f = bad("tfm_io.toml", &tfm("[[0.5, 0.7], [1.5, 1.7]]"));
+    let g = json_of(&["tf", f.to_str().unwrap(), "--json"]);
+    close(
+        &g["delay"],
+        &[&[0.5, 0.7], &[1.5, 1.7]],
+        0.0,
+        1e-15,
+        "delay",
+    );
+    let r = tiller(&["tf", f.to_str().unwrap()]);
+    assert!(
+        r.stdout.contains("(2, 1): exp(-1.5 s) · (3) / (s + 3)"),
+        "{}",
+        r.stdout
+    );
+    rejects(
+        "tfm_io_bad.toml",
+        &tfm("[[1.0, 0.0], [0.0, 1.0]]"),
+        "model: ioDelay: entry (0, 1) = 0 does not split into output delay 1 + input delay 0",
+    );
     rejects(
         "neg_delay.toml",
         "[model]\na = [[-1.0]]\nb = [[1.0]]\nc = [[1.0]]\ninput_delay = [-1]\n",

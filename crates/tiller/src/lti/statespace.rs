@@ -316,6 +316,54 @@ impl StateSpace {
         Ok(self)
     }
 
+    /// The same model with the channel delays `io` (p × m, MATLAB's `ioDelay`), which must
+    /// split as `io[i][j] = output[i] + input[j]` to be input and output delays: each
+    /// input takes the smallest delay of its column, each output the rest. A matrix that
+    /// does not split would need internal delays and is refused, naming the entry.
+    ///
+    /// ```
+    /// use tiller::lti::{Domain, StateSpace};
+    /// use tiller::linalg::diag;
+    /// let g = StateSpace::new(diag(&[-1.0, -2.0]), diag(&[1.0, 1.0]), tiller::Mat::from_fn(2, 2, |_, _| 1.0), diag(&[0.0, 0.0]), Domain::Continuous)?;
+    /// let io = tiller::Mat::from_fn(2, 2, |i, j| [[0.5, 0.7], [1.5, 1.7]][i][j]);
+    /// let d = g.clone().with_io_delay(io.as_ref())?;
+    /// assert_eq!((d.input_delay(), d.output_delay()), (&[0.5, 0.7][..], &[0.0, 1.0][..]));
+    /// assert!(g.with_io_delay(diag(&[1.0, 1.0]).as_ref()).is_err()); // needs internal delays
+    /// # Ok::<(), tiller::ModelError>(())
+    /// ```
+    pub fn with_io_delay(self, io: MatRef<f64>) -> Result<Self> {
+        let (p, m) = (self.p(), self.m());
+        if io.nrows() != p || io.ncols() != m {
+            return Err(ModelError::Shape {
+                name: "ioDelay",
+                expected: format!("{p}x{m} (outputs x inputs)"),
+                rows: io.nrows(),
+                cols: io.ncols(),
+            });
+        }
+        let input: Vec<f64> = (0..m)
+            .map(|j| (0..p).map(|i| io[(i, j)]).fold(f64::INFINITY, f64::min))
+            .collect();
+        let output: Vec<f64> = (0..p).map(|i| io[(i, 0)] - input[0]).collect();
+        for i in 0..p {
+            for j in 0..m {
+                let want = output[i] + input[j];
+                if (io[(i, j)] - want).abs() > 1e-12 * io[(i, j)].abs().max(1.0) {
+                    return Err(ModelError::DelayNotRepresentable {
+                        what: "ioDelay",
+                        why: format!(
+                            "entry ({i}, {j}) = {} does not split into output delay {} + input delay {}: the matrix would need internal delays (give input_delay/output_delay, or absorb the delay with pade)",
+                            io[(i, j)],
+                            output[i],
+                            input[j]
+                        ),
+                    });
+                }
+            }
+        }
+        self.with_delays(Some(input), Some(output))
+    }
+
     /// The rational part alone: the same A, B, C, D and names, no delays.
     pub fn without_delays(&self) -> StateSpace {
         let mut s = self.clone();
