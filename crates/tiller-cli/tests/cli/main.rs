@@ -7,5 +7,6 @@ mod bad_input;
 mod check;
 mod common;
 mod golden;
+mod open_loop;
 mod simulate;
 mod streaming;
