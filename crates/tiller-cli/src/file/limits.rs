@@ -27,10 +27,10 @@ pub const MAX_SUBSTEPS: u64 = 10_000;
 /// step of a 3-DoF vessel, 100 s of work.
 pub const MAX_INTEGRATION_STEPS: f64 = 1e9;
 
-/// Most states of a model read from a file. The O(n³) analyses (poles, zeros from the
-/// Rosenbrock pencil, minimal realisation, ranks) take 2.7 s at this size on a 2-core
-/// machine (`tiller analyze`, release build), and faer's QZ on the Rosenbrock pencil of
-/// a random 600-state model did not finish in 10 minutes.
+/// Most states of a model read from a file. The O(n³) analyses (poles, zeros, minimal
+/// realisation, ranks) take 1.8 s at this size for a SISO model on a 2-core machine
+/// (`tiller analyze`, release build); faer's QZ, which the zeros of a MIMO model use, did
+/// not finish in 10 minutes on the Rosenbrock pencil of a random 600-state model.
 pub const MAX_ORDER: usize = 500;
 
 /// Most whole samples of a delay (an exact sampled dead time, `input_delay`,

@@ -12,6 +12,7 @@ mod interconnect;
 mod poly;
 mod statespace;
 mod tf;
+mod zeros;
 
 pub use convert::{MINREAL_TOL, minreal, ss2tf, tf2ss, tfm2ss};
 pub use delay::absorb_delay;

@@ -514,9 +514,11 @@ impl StateSpace {
         Ok(rank)
     }
 
-    /// Transmission zeros: the finite generalised eigenvalues of the Rosenbrock pencil
-    /// ([[A, B], [C, D]], [[I, 0], [0, 0]]) of a minimal realisation. Defined here for square
-    /// systems (m = p), SISO included.
+    /// Transmission zeros of a minimal realisation, for square systems (m = p). A SISO
+    /// model's are the eigenvalues of its zero dynamics (exact rank decisions on the Markov
+    /// parameters, so a long delay chain's infinite zeros stay infinite); a MIMO model's
+    /// the finite generalised eigenvalues of the Rosenbrock pencil
+    /// ([[A, B], [C, D]], [[I, 0], [0, 0]]). See `lti/zeros.rs`.
     pub fn zeros(&self) -> Result<Vec<c64>> {
         if self.m() != self.p() {
             return Err(ModelError::NotSquare {
@@ -526,36 +528,21 @@ impl StateSpace {
             });
         }
         let sys = super::minreal(self, None)?;
-        let (n, m) = (sys.n(), sys.m());
-        if n == 0 {
+        if sys.n() == 0 {
             return Ok(vec![]);
         }
-        let top = linalg::hcat(sys.a(), sys.b());
-        let bot = linalg::hcat(sys.c(), sys.d());
-        let pa = linalg::vcat(top.as_ref(), bot.as_ref());
-        let pb = Mat::<f64>::from_fn(n + m, n + m, |i, j| if i == j && i < n { 1.0 } else { 0.0 });
-        let ge = pa.generalized_eigen(&pb).map_err(|e| {
-            ModelError::Numerical(format!("QZ on the Rosenbrock pencil failed: {e:?}"))
-        })?;
-        let (sa, sb) = (ge.S_a().column_vector(), ge.S_b().column_vector());
-        let scale = linalg::norm1(pa.as_ref()).max(1.0);
-        let mut z = Vec::new();
-        let mut degenerate = 0;
-        for k in 0..n + m {
-            let (al, be) = (sa[k], sb[k]);
-            if al.norm() <= 1e-13 * scale && be.norm() <= 1e-13 {
-                degenerate += 1;
-            } else if be.norm() > 1e-10 * al.norm() / scale && be.norm() > 1e-13 {
-                z.push(al / be);
-            }
-        }
-        if degenerate > 0 {
+        let found = if sys.m() == 1 {
+            super::zeros::siso_zeros(&sys)?
+        } else {
+            super::zeros::pencil_zeros(&sys)?
+        };
+        let Some(mut z) = found else {
             return Err(ModelError::RankDeficient {
                 rank: self.normal_rank()?,
-                size: m,
+                size: self.m(),
                 var: self.domain.var(),
             });
-        }
+        };
         linalg::sort_complex(&mut z);
         Ok(z)
     }
