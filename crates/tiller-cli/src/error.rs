@@ -1,7 +1,7 @@
 //! The CLI's error: a one-line message and the exit status it maps to.
 
 use std::fmt;
-use tiller::{DesignError, ModelError, RiccatiError, SimError};
+use tiller::{DesignError, IdentError, ModelError, RiccatiError, SimError};
 
 /// Exit status classes: 2 for bad input (files, keys, options), 1 for numerical failure.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -110,5 +110,11 @@ impl LibraryError for SimError {
 impl LibraryError for DesignError {
     fn is_input_error(&self) -> bool {
         DesignError::is_input_error(self)
+    }
+}
+
+impl LibraryError for IdentError {
+    fn is_input_error(&self) -> bool {
+        IdentError::is_input_error(self)
     }
 }

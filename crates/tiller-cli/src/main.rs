@@ -21,6 +21,8 @@ struct Cli {
     cmd: Command,
 }
 
+// One value per process: the size of its largest variant costs nothing.
+#[allow(clippy::large_enum_variant)]
 #[derive(Subcommand)]
 enum Command {
     /// Poles, zeros, DC gain, controllability/observability ranks and stability of a model.
@@ -114,6 +116,80 @@ enum Command {
         /// Experiment file with [expected].
         file: PathBuf,
     },
+    /// A pseudo-random binary sequence (maximum-length shift register) to excite a plant:
+    /// the CSV `k,u` on stdout, or to --csv.
+    Prbs {
+        /// Register length n (2..=31): the period is 2^n - 1 bits.
+        #[arg(long)]
+        order: u32,
+        /// Levels -A and +A.
+        #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+        amplitude: f64,
+        /// Samples each bit is held.
+        #[arg(long, default_value_t = 1)]
+        hold: usize,
+        /// Samples to write (default: one period).
+        #[arg(long)]
+        samples: Option<usize>,
+        /// Low and high levels LO,HI instead of -A,+A.
+        #[arg(long, allow_hyphen_values = true)]
+        levels: Option<String>,
+        /// Write the CSV `k,u` to this file.
+        #[arg(long)]
+        csv: Option<PathBuf>,
+    },
+    /// Identify a discrete ARX model from a CSV log (least squares, or recursive least
+    /// squares), validate it, and write it as a [model] table.
+    Identify {
+        /// The CSV log: a header row, then one row per sample.
+        data: PathBuf,
+        /// Input column(s): names or 1-based positions, comma-separated.
+        #[arg(long)]
+        u: String,
+        /// Output column(s): names or 1-based positions, comma-separated.
+        #[arg(long)]
+        y: String,
+        /// Sample time in seconds (default: from a uniform t or time column).
+        #[arg(long, allow_negative_numbers = true)]
+        ts: Option<f64>,
+        /// Orders NA,NB,NK: A(q) y(k) = B(q) u(k - NK) + e(k).
+        #[arg(long)]
+        arx: String,
+        /// Recursive least squares with this forgetting factor in (0, 1].
+        #[arg(long, allow_negative_numbers = true)]
+        rls: Option<f64>,
+        /// Which RLS iterate: final, or best-validation (lowest validation MSE).
+        #[arg(long, default_value = "final")]
+        select: String,
+        /// Try every K-th RLS iterate with --select best-validation (default: every one,
+        /// up to 10000 candidates).
+        #[arg(long)]
+        select_stride: Option<usize>,
+        /// Write every RLS iterate to this CSV.
+        #[arg(long)]
+        trajectory: Option<PathBuf>,
+        /// Hold out the last FRACTION of the samples for validation.
+        #[arg(long, allow_negative_numbers = true)]
+        validate: Option<f64>,
+        /// Remove none, the mean or a linear trend (computed on the estimation part).
+        #[arg(long, default_value = "none")]
+        detrend: String,
+        /// Keep every Q-th sample after an anti-aliasing filter.
+        #[arg(long)]
+        decimate: Option<usize>,
+        /// Refine by output-error minimisation (Levenberg-Marquardt on the simulation error).
+        #[arg(long)]
+        oe: bool,
+        /// Lags of the residual tests.
+        #[arg(long, default_value_t = tiller::ident::RESID_LAGS)]
+        resid_lags: usize,
+        /// Draw measured against simulated outputs to this PNG or SVG file.
+        #[arg(long)]
+        plot: Option<PathBuf>,
+        /// Write the model as a [model] table to this TOML file.
+        #[arg(long)]
+        model_out: Option<PathBuf>,
+    },
     /// Run tiller's standard benchmark workloads.
     Bench {
         /// Run only this workload.
@@ -176,6 +252,56 @@ fn run(cli: &Cli) -> Result<Output, CliError> {
             cmd::simulate::run(file, csv.as_deref(), plot.as_deref(), progress)
         }
         Command::Check { file } => cmd::check::run(file),
+        Command::Prbs {
+            order,
+            amplitude,
+            hold,
+            samples,
+            levels,
+            csv,
+        } => cmd::ident::run_prbs(&cmd::ident::PrbsArgs {
+            order: *order,
+            amplitude: *amplitude,
+            hold: *hold,
+            samples: *samples,
+            levels: levels.clone(),
+            csv: csv.clone(),
+        }),
+        Command::Identify {
+            data,
+            u,
+            y,
+            ts,
+            arx,
+            rls,
+            select,
+            select_stride,
+            trajectory,
+            validate,
+            detrend,
+            decimate,
+            oe,
+            resid_lags,
+            plot,
+            model_out,
+        } => cmd::ident::run_identify(&cmd::ident::IdentifyArgs {
+            data: data.clone(),
+            u: u.clone(),
+            y: y.clone(),
+            ts: *ts,
+            arx: arx.clone(),
+            rls: *rls,
+            select: select.clone(),
+            select_stride: *select_stride,
+            trajectory: trajectory.clone(),
+            validate: *validate,
+            detrend: detrend.clone(),
+            decimate: *decimate,
+            oe: *oe,
+            resid_lags: *resid_lags,
+            plot: plot.clone(),
+            model_out: model_out.clone(),
+        }),
         Command::Bench { only, budget } => cmd::bench::run(only.as_deref(), *budget),
     }
 }

@@ -356,3 +356,83 @@ pub fn bench_nonlinear(budget_s: f64, kinematics: bool) -> SimRow {
         timing,
     }
 }
+
+/// The identification workload: `samples` of a 4th-order ARX system (poles 0.9, 0.8,
+/// 0.7 ± 0.2i, B = 1 + 0.5 q⁻¹ + 0.25 q⁻² + 0.125 q⁻³, nk = 1) driven by a PRBS of
+/// order 15 held 3 samples, white equation noise of standard deviation 0.1 (seed 3).
+pub fn ident_workload(samples: usize) -> crate::ident::IdData {
+    let u = crate::ident::signal::prbs(15, 3, (-1.0, 1.0), samples).expect("valid PRBS");
+    // A(q) = (1 − 0.9q⁻¹)(1 − 0.8q⁻¹)(1 − 1.4q⁻¹ + 0.53q⁻²).
+    let a = [-3.1, 3.63, -1.909, 0.3816];
+    let b = [1.0, 0.5, 0.25, 0.125];
+    let mut r = Rng::new(3);
+    let mut y = vec![0.0; samples];
+    for k in 0..samples {
+        let mut v = 0.1 * r.normal();
+        for (i, ai) in a.iter().enumerate() {
+            if k > i {
+                v -= ai * y[k - i - 1];
+            }
+        }
+        for (i, bi) in b.iter().enumerate() {
+            if k > i {
+                v += bi * u[k - i - 1];
+            }
+        }
+        y[k] = v;
+    }
+    crate::ident::IdData::new(0.01, vec![u], vec![y]).expect("consistent workload")
+}
+
+/// One row of the identification benchmark.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct IdentRow {
+    /// Samples.
+    pub samples: usize,
+    /// Parameters.
+    pub params: usize,
+    /// Timing.
+    pub timing: Timing,
+}
+
+/// Times batch least-squares ARX(4, 4, 1) on 10⁶ samples of [`ident_workload`].
+pub fn bench_arx(budget_s: f64) -> IdentRow {
+    let d = ident_workload(1_000_000);
+    let o = crate::ident::ArxOrders::new(4, 4, 1);
+    let timing = time(
+        || {
+            std::hint::black_box(crate::ident::arx(&d, o).expect("the workload identifies"));
+        },
+        budget_s,
+        1000,
+    );
+    IdentRow {
+        samples: d.len(),
+        params: 8,
+        timing,
+    }
+}
+
+/// Times recursive least squares (λ = 0.999) of ARX(5, 5, 1), 10 parameters, over 10⁶
+/// samples of [`ident_workload`].
+pub fn bench_rls(budget_s: f64) -> IdentRow {
+    let d = ident_workload(1_000_000);
+    let o = crate::ident::ArxOrders::new(5, 5, 1);
+    let opts = crate::ident::RlsOptions {
+        lambda: 0.999,
+        ..Default::default()
+    };
+    let timing = time(
+        || {
+            let r = crate::ident::rls(&d, o, opts, |_, _| {}).expect("the workload identifies");
+            std::hint::black_box(r);
+        },
+        budget_s,
+        1000,
+    );
+    IdentRow {
+        samples: d.len(),
+        params: 10,
+        timing,
+    }
+}

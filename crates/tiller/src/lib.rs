@@ -16,13 +16,15 @@
 //!   ([`signal::Trace`]) and sample sinks ([`signal::Sink`], [`signal::CsvWriter`]);
 //! - [`sim`]: one closed-loop entry [`sim::simulate`] for any [`sim::Plant`], Monte
 //!   Carlo, open loops (`lsim`, step, impulse), ODE integrators;
+//! - [`ident`]: system identification — PRBS, ARX by least squares, recursive least
+//!   squares, output-error refinement, validation, FOPDT step fits;
 //! - [`metrics`]: step metrics (MATLAB's `stepinfo`), regulation settling, indices;
 //! - [`linalg`]: what faer lacks (expm, logm, sqrtm, Lyapunov/Sylvester, ordered Schur);
 //! - [`rng`]: the seeded generator behind every noisy run; [`bench`]: the standard
 //!   workloads of `tiller bench`.
 //!
 //! Errors are one typed enum per layer: [`ModelError`], [`RiccatiError`], [`DesignError`],
-//! [`SimError`].
+//! [`SimError`], [`IdentError`] (and [`CsvError`] for CSV tables).
 //!
 //! ```
 //! use tiller::lti::{Domain, StateSpace};
@@ -45,6 +47,7 @@ pub mod bench;
 pub mod design;
 pub mod discretize;
 pub mod error;
+pub mod ident;
 pub mod linalg;
 pub mod lti;
 pub mod metrics;
@@ -54,7 +57,7 @@ pub mod rng;
 pub mod signal;
 pub mod sim;
 
-pub use error::{DesignError, ModelError, RiccatiError, SimError};
+pub use error::{CsvError, DesignError, IdentError, ModelError, RiccatiError, SimError};
 pub use faer::{Mat, MatRef, c64};
 
 // The README's Rust example is compiled and run as a doctest, so it stays true.

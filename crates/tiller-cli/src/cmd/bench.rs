@@ -7,7 +7,7 @@ use serde_json::{Map, Value, json};
 use std::fmt::Write;
 
 /// Workload names, in run order.
-pub const WORKLOADS: &[&str] = &["c2d", "dare", "sim", "nonlinear"];
+pub const WORKLOADS: &[&str] = &["c2d", "dare", "sim", "nonlinear", "arx", "rls"];
 
 /// Runs every workload, or only `only`.
 pub fn run(only: Option<&str>, budget: f64) -> Result<Output, CliError> {
@@ -138,6 +138,44 @@ pub fn run(only: Option<&str>, budget: f64) -> Result<Output, CliError> {
             arr.push(json!({"n": r.n, "m": r.m, "p": r.p, "steps": r.steps, "median_s": out::num(r.timing.median_s), "min_s": out::num(r.timing.min_s), "reps": r.timing.reps}));
         }
         json.insert("nonlinear".into(), Value::Array(arr));
+    }
+    for (name, what) in [
+        (
+            "arx",
+            "arx (batch least squares by QR, ARX(4, 4, 1), 8 parameters)",
+        ),
+        (
+            "rls",
+            "rls (recursive least squares, lambda = 0.999, ARX(5, 5, 1), 10 parameters)",
+        ),
+    ] {
+        if only.is_some_and(|o| o != name) {
+            continue;
+        }
+        let r = if name == "arx" {
+            tiller::bench::bench_arx(budget)
+        } else {
+            tiller::bench::bench_rls(budget)
+        };
+        let _ = writeln!(t, "{what} on 1e6 samples of a 4th-order ARX system");
+        let _ = writeln!(
+            t,
+            "{:>9} {:>7} {:>14} {:>14} {:>7}",
+            "samples", "params", "median (ms)", "min (ms)", "reps"
+        );
+        let _ = writeln!(
+            t,
+            "{:>9} {:>7} {:>14.3} {:>14.3} {:>7}",
+            r.samples,
+            r.params,
+            r.timing.median_s * 1e3,
+            r.timing.min_s * 1e3,
+            r.timing.reps
+        );
+        json.insert(
+            name.into(),
+            json!([{"samples": r.samples, "params": r.params, "median_s": out::num(r.timing.median_s), "min_s": out::num(r.timing.min_s), "reps": r.timing.reps}]),
+        );
     }
     Ok(Output {
         json: Value::Object(json),

@@ -113,7 +113,8 @@ fn tf_text_delayed(g: &TfMatrix, delay: Option<&faer::Mat<f64>>) -> String {
     t
 }
 
-fn tf_text(g: &TfMatrix) -> String {
+/// The transfer matrix as text, one entry per line.
+pub(crate) fn tf_text(g: &TfMatrix) -> String {
     let var = g.domain().var();
     let mut t = format!(
         "{} transfer {}\n",

@@ -14,7 +14,7 @@ use super::design::{Designed, design_doc};
 use crate::error::CliError;
 use crate::file::simulation::{self, ClosedLoopRun, OpenLoopRun};
 use crate::file::{Doc, ModelSpec};
-use crate::output::plot::Labels;
+use crate::output::plot::{Labels, SeriesNames};
 use crate::output::run::{
     self as report, Keep, Kept, LONG_RUN, RunSinks, SMALL_TRACE, TRACE_BUDGET, Ticking,
     progress_bar,
@@ -254,6 +254,7 @@ fn labels<'a>(
         inputs: sys.input_names(),
         output_units: &spec.output_units,
         estimates,
+        series: SeriesNames::LOOP,
     }
 }
 
@@ -457,6 +458,7 @@ fn run_step_per_input(
             inputs: &[],
             output_units: &[],
             estimates: vec![],
+            series: SeriesNames::LOOP,
         };
         report::write_plot(pp, &grid, &labels)?;
     }

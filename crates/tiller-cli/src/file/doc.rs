@@ -126,28 +126,8 @@ pub struct Doc {
 impl Doc {
     /// Reads a TOML file, or a JSON file when the name ends in `.json`.
     pub fn load(path: &Path) -> Result<Doc, CliError> {
-        use std::io::Read as _;
         let file = path.display().to_string();
-        let cap = super::limits::MAX_FILE_BYTES;
-        // Read at most one byte past the cap: a device such as /dev/zero never ends.
-        let mut bytes = Vec::new();
-        std::fs::File::open(path)
-            .and_then(|f| f.take(cap + 1).read_to_end(&mut bytes))
-            .map_err(|e| CliError::input(&file, "", format!("cannot read: {e}")))?;
-        if bytes.len() as u64 > cap {
-            return Err(CliError::input(
-                &file,
-                "",
-                format!("is larger than the {} MB an input file may hold", cap >> 20),
-            ));
-        }
-        let text = String::from_utf8(bytes).map_err(|e| {
-            CliError::input(
-                &file,
-                "",
-                format!("is not UTF-8 text (byte {})", e.utf8_error().valid_up_to()),
-            )
-        })?;
+        let text = read_text(path, super::limits::MAX_FILE_BYTES)?;
         Doc::parse(
             &file,
             &text,
@@ -475,4 +455,30 @@ pub(super) fn matrix(n: &Node, key: &str) -> Result<Mat<f64>, KeyedErr> {
             ),
         )),
     }
+}
+
+/// The UTF-8 text of `path`, at most `cap` bytes: errors name the file (unreadable,
+/// larger than the cap, not UTF-8). Reads at most one byte past the cap, so a device
+/// such as /dev/zero, which never ends, is refused too.
+pub fn read_text(path: &Path, cap: u64) -> Result<String, CliError> {
+    use std::io::Read as _;
+    let file = path.display().to_string();
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)
+        .and_then(|f| f.take(cap + 1).read_to_end(&mut bytes))
+        .map_err(|e| CliError::input(&file, "", format!("cannot read: {e}")))?;
+    if bytes.len() as u64 > cap {
+        return Err(CliError::input(
+            &file,
+            "",
+            format!("is larger than the {} MB an input file may hold", cap >> 20),
+        ));
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        CliError::input(
+            &file,
+            "",
+            format!("is not UTF-8 text (byte {})", e.utf8_error().valid_up_to()),
+        )
+    })
 }

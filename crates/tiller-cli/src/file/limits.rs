@@ -10,6 +10,10 @@ use crate::error::CliError;
 /// states, every entry of A written with 17 digits) takes about 5 MB.
 pub const MAX_FILE_BYTES: u64 = 16 << 20;
 
+/// Largest data log read (`tiller identify`): about 1.5·10⁸ rows of three columns,
+/// whose numbers take 3.6 GB once parsed.
+pub const MAX_DATA_BYTES: u64 = 2 << 30;
+
 /// Most samples in one run (each costs memory when kept and time always).
 pub const MAX_SAMPLES: f64 = 1e9;
 

@@ -31,6 +31,34 @@ pub struct Labels<'a> {
     pub output_units: &'a [String],
     /// Names of the estimated states x̂ (or empty: x̂0, x̂1, …).
     pub estimates: Vec<String>,
+    /// What the series are: a closed loop's or an identification's.
+    pub series: SeriesNames,
+}
+
+/// The legend names of the output series and the title of the input panel.
+#[derive(Clone, Copy, Debug)]
+pub struct SeriesNames {
+    /// The output (solid).
+    pub y: &'static str,
+    /// The estimate or model output (dashed).
+    pub yhat: &'static str,
+    /// The input panel's title.
+    pub inputs: &'static str,
+}
+
+impl SeriesNames {
+    /// A closed loop: y, the observer's ŷ, the controls.
+    pub const LOOP: SeriesNames = SeriesNames {
+        y: "y",
+        yhat: "ŷ",
+        inputs: "controls",
+    };
+    /// Identification: the measured output against the model's simulated one.
+    pub const IDENT: SeriesNames = SeriesNames {
+        y: "measured",
+        yhat: "simulated",
+        inputs: "inputs",
+    };
 }
 
 impl Labels<'_> {
@@ -132,7 +160,7 @@ fn panel<DB: DrawingBackend>(
     k: u32,
     caption: &str,
     y_desc: &str,
-    t_end: f64,
+    (t0, t_end): (f64, f64),
     (lo, hi): (f64, f64),
     series: Vec<Series>,
 ) -> Result<(), String> {
@@ -145,7 +173,7 @@ fn panel<DB: DrawingBackend>(
         .margin(px(10))
         .x_label_area_size(px(38))
         .y_label_area_size(px(64))
-        .build_cartesian_2d(0.0..t_end.max(f64::MIN_POSITIVE), lo..hi)
+        .build_cartesian_2d(t0..t_end.max(t0 + f64::MIN_POSITIVE), lo..hi)
         .map_err(e)?;
     chart
         .configure_mesh()
@@ -212,6 +240,9 @@ fn draw<DB: DrawingBackend>(
         .map_err(e)?;
     let areas = root.split_evenly((panels(tr), 1));
     let t_end = tr.t.last().copied().unwrap_or(1.0);
+    // A run starts at 0; a validation part at its own first sample.
+    let t0 = tr.t.first().copied().filter(|&t| t > 0.0).unwrap_or(0.0);
+    let t_span = (t0, t_end);
     for i in 0..p {
         let y = tr.y_of(i);
         let name = l.outputs.get(i).cloned().unwrap_or_else(|| format!("y{i}"));
@@ -228,7 +259,7 @@ fn draw<DB: DrawingBackend>(
             ));
         }
         series.push((
-            format!("y ({name})"),
+            format!("{} ({name})", l.series.y),
             decimate(&tr.t, &y),
             COLOURS[i % 6],
             Stroke::Solid,
@@ -236,7 +267,7 @@ fn draw<DB: DrawingBackend>(
         let yh = tr.yhat_of(i);
         if !yh.is_empty() {
             series.push((
-                format!("ŷ ({name})"),
+                format!("{} ({name})", l.series.yhat),
                 decimate(&tr.t, &yh),
                 COLOURS[(i + 3) % 6],
                 Stroke::Dashed,
@@ -249,7 +280,7 @@ fn draw<DB: DrawingBackend>(
             k,
             &format!("output {name}"),
             &axis,
-            t_end,
+            t_span,
             range,
             series,
         )?;
@@ -265,7 +296,15 @@ fn draw<DB: DrawingBackend>(
                 (name, decimate(&tr.t, u), COLOURS[j % 6], Stroke::Solid)
             })
             .collect();
-        panel(&areas[p], k, "controls", "u", t_end, range(&all), series)?;
+        panel(
+            &areas[p],
+            k,
+            l.series.inputs,
+            "u",
+            t_span,
+            range(&all),
+            series,
+        )?;
     }
     if tr.nxhat > 0 {
         let xs: Vec<Vec<f64>> = (0..tr.nxhat).map(|j| tr.xhat_of(j)).collect();
@@ -289,7 +328,7 @@ fn draw<DB: DrawingBackend>(
             k,
             "estimated states",
             "estimate",
-            t_end,
+            t_span,
             range(&all),
             series,
         )?;

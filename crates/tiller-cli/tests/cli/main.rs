@@ -7,6 +7,7 @@ mod bad_input;
 mod check;
 mod common;
 mod golden;
+mod ident;
 mod open_loop;
 mod simulate;
 mod streaming;

@@ -280,11 +280,11 @@ fn simulator_errors_name_the_sizes() {
     let e = Profile::from_csv("t,a\n0,1\n0.5,oops\n", 1).unwrap_err();
     assert_eq!(
         e,
-        SimError::CsvNotNumber {
+        SimError::Csv(tiller::CsvError::NotNumber {
             line: 3,
             column: "a".into(),
             cell: "oops".into()
-        }
+        })
     );
     assert!(
         !SimError::Diverged { sample: 3, t: 0.3 }.is_input_error(),

@@ -6,6 +6,9 @@
 
 use crate::error::SimError;
 
+mod csv;
+pub use csv::{CsvTable, parse_f64};
+
 /// A piecewise signal over time, for references and input disturbances: breakpoints
 /// `t_i` with a value `v_i` and a slope `s_i`, and from each breakpoint until the next,
 /// r(t) = v_i + s_i (t − t_i). Profile have zero slopes, a ramp a nonzero one, and samples
@@ -86,64 +89,37 @@ impl Profile {
     /// # Ok::<(), tiller::SimError>(())
     /// ```
     pub fn from_csv(text: &str, p: usize) -> Result<Profile, SimError> {
-        let mut lines = text
-            .lines()
-            .enumerate()
-            .map(|(i, l)| (i + 1, l.trim()))
-            .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
-        let (hl, header) = lines.next().ok_or(SimError::CsvEmpty)?;
-        let names: Vec<&str> = header.split(',').map(str::trim).collect();
+        let table = CsvTable::parse(text)?;
+        let names = table.names();
         let tcol = names
             .iter()
             .position(|n| n.eq_ignore_ascii_case("t") || n.eq_ignore_ascii_case("time"))
             .ok_or_else(|| SimError::CsvNoTime {
-                line: hl,
-                header: header.to_string(),
+                line: table.header_line(),
+                header: names.join(","),
             })?;
         if names.len() != p + 1 {
             return Err(SimError::CsvColumns {
-                line: hl,
+                line: table.header_line(),
                 got: names.len() - 1,
                 want: p,
             });
         }
-        let mut points: Vec<(f64, Vec<f64>)> = Vec::new();
-        for (ln, line) in lines {
-            let cells: Vec<&str> = line.split(',').map(str::trim).collect();
-            if cells.len() != names.len() {
-                return Err(SimError::CsvCells {
-                    line: ln,
-                    got: cells.len(),
-                    want: names.len(),
-                });
-            }
-            let mut vals = Vec::with_capacity(p);
-            let mut t = 0.0;
-            for (j, c) in cells.iter().enumerate() {
-                let v: f64 = c.parse().map_err(|_| SimError::CsvNotNumber {
-                    line: ln,
-                    column: names[j].to_string(),
-                    cell: c.to_string(),
-                })?;
-                if j == tcol {
-                    t = v;
-                } else {
-                    vals.push(v);
-                }
-            }
-            if let Some((prev, _)) = points.last()
-                && t <= *prev
-            {
+        let t = table.column(tcol);
+        let mut points: Vec<(f64, Vec<f64>)> = Vec::with_capacity(table.rows());
+        for (k, &tk) in t.iter().enumerate() {
+            if k > 0 && tk <= t[k - 1] {
                 return Err(SimError::CsvOrder {
-                    line: ln,
-                    t,
-                    prev: *prev,
+                    line: table.line_of(k),
+                    t: tk,
+                    prev: t[k - 1],
                 });
             }
-            points.push((t, vals));
-        }
-        if points.is_empty() {
-            return Err(SimError::CsvNoSamples);
+            let vals = (0..names.len())
+                .filter(|&j| j != tcol)
+                .map(|j| table.column(j)[k])
+                .collect();
+            points.push((tk, vals));
         }
         Profile::steps(points, p)
     }

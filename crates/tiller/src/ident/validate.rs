@@ -1,0 +1,215 @@
+//! Model validation: fit (MATLAB's `compare`), MSE, and the residual tests of MATLAB's
+//! `resid` (whiteness of the one-step prediction errors, their independence of the input).
+
+use super::arx::{Arx, dot};
+use super::data::IdData;
+use crate::error::IdentError;
+use rayon::prelude::*;
+
+/// Mean squared error of `sim` against `y` over samples `from..`.
+pub fn mse(y: &[f64], sim: &[f64], from: usize) -> f64 {
+    let n = y.len().saturating_sub(from);
+    if n == 0 {
+        return f64::NAN;
+    }
+    y[from..]
+        .iter()
+        .zip(&sim[from..])
+        .map(|(a, b)| (a - b).powi(2))
+        .sum::<f64>()
+        / n as f64
+}
+
+/// The normalised-RMSE fit in percent, MATLAB's `compare`: 100 (1 − ‖y − ŷ‖ / ‖y − ȳ‖)
+/// over samples `from..` (ȳ the mean over the same samples). 100 is a perfect fit; 0 is
+/// no better than the mean; it can be negative.
+pub fn fit_percent(y: &[f64], sim: &[f64], from: usize) -> f64 {
+    let ys = &y[from.min(y.len())..];
+    if ys.is_empty() {
+        return f64::NAN;
+    }
+    let mean = ys.iter().sum::<f64>() / ys.len() as f64;
+    let err: f64 = ys
+        .iter()
+        .zip(&sim[from..])
+        .map(|(a, b)| (a - b).powi(2))
+        .sum();
+    let var: f64 = ys.iter().map(|a| (a - mean).powi(2)).sum();
+    100.0 * (1.0 - (err / var).sqrt())
+}
+
+/// A model against data: the free-run simulation and its fit and MSE per output, over the
+/// samples after the model's largest lag (the first `lag` are the measured initial
+/// conditions).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Comparison {
+    /// Simulated outputs, per output (the first `from` samples are the measured ones).
+    pub simulated: Vec<Vec<f64>>,
+    /// Fit (%) per output.
+    pub fit_percent: Vec<f64>,
+    /// MSE per output.
+    pub mse: Vec<f64>,
+    /// First sample the figures count.
+    pub from: usize,
+}
+
+/// Simulates `model` freely on `data` and scores it ([`Comparison`]).
+pub fn compare(model: &Arx, data: &IdData) -> Result<Comparison, IdentError> {
+    let simulated = model.simulate(data)?;
+    let from = model.orders().lag();
+    let fit_percent = (0..data.ny())
+        .map(|j| fit_percent(data.y(j), &simulated[j], from))
+        .collect();
+    let mse = (0..data.ny())
+        .map(|j| mse(data.y(j), &simulated[j], from))
+        .collect();
+    Ok(Comparison {
+        simulated,
+        fit_percent,
+        mse,
+        from,
+    })
+}
+
+/// The residual tests on the one-step prediction errors ε (Ljung, *System
+/// Identification*, 2nd ed., §16.6): the normalised autocorrelation of each output's ε at
+/// lags 1…M and the cross-correlation of each input with each ε at lags −M…M, with
+/// MATLAB `resid`'s per-lag 99 % band ±2.576/√N of white noise (N residuals), for plots.
+///
+/// The verdicts are the portmanteau tests, at the 1 % level: ε is white when
+/// N Σ_{τ=1..M} r_εε(τ)² stays below the 99 % quantile of χ²(M), and independent of the
+/// inputs when N Σ_{τ=−M..M} r_εu(τ)² stays below that of χ²(2M + 1). (Asking every
+/// one of 25 lags to stay inside its own 99 % band would fail a perfect model one time in
+/// five.) Quantiles by the Wilson–Hilferty approximation, within 0.5 % for M ≥ 5.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ResidualTest {
+    /// Lags M.
+    pub max_lag: usize,
+    /// The per-lag band 2.576/√N.
+    pub bound: f64,
+    /// Per output, N Σ r_εε(τ)² over τ = 1…M.
+    pub q_white: Vec<f64>,
+    /// Its 99 % limit, the χ²(M) quantile.
+    pub q_white_limit: f64,
+    /// Per output and input, N Σ r_εu(τ)² over τ = −M…M.
+    pub q_independent: Vec<Vec<f64>>,
+    /// Its 99 % limit, the χ²(2M + 1) quantile.
+    pub q_independent_limit: f64,
+    /// Per output, r_εε(τ)/r_εε(0) for τ = 1…M.
+    pub autocorrelation: Vec<Vec<f64>>,
+    /// Per output and input, r_εu(τ)/√(r_εε(0) r_uu(0)) for τ = −M…M (τ > 0: the input
+    /// leads the residual).
+    pub cross_correlation: Vec<Vec<Vec<f64>>>,
+    /// Every `q_white` within its limit.
+    pub white: bool,
+    /// Every `q_independent` within its limit.
+    pub independent: bool,
+}
+
+/// The 99 % quantile of χ²(k), Wilson–Hilferty: k (1 − 2/(9k) + z √(2/(9k)))³ with z the
+/// standard normal's 99 % quantile.
+pub fn chi2_99(k: usize) -> f64 {
+    let k = k.max(1) as f64;
+    let c = 2.0 / (9.0 * k);
+    k * (1.0 - c + 2.326_347_874_040_841 * c.sqrt()).powi(3)
+}
+
+/// Lags of [`residual_test`] unless given: MATLAB's `resid` default.
+pub const RESID_LAGS: usize = 25;
+
+/// Runs the residual tests of `model` on `data` ([`ResidualTest`]) at lags 1…`max_lag`.
+pub fn residual_test(
+    model: &Arx,
+    data: &IdData,
+    max_lag: usize,
+) -> Result<ResidualTest, IdentError> {
+    let pred = model.predict(data)?;
+    let from = model.orders().lag();
+    let eps: Vec<Vec<f64>> = (0..data.ny())
+        .map(|j| {
+            data.y(j)[from..]
+                .iter()
+                .zip(&pred[j][from..])
+                .map(|(a, b)| a - b)
+                .collect()
+        })
+        .collect();
+    let n = eps[0].len();
+    let m = max_lag.min(n.saturating_sub(1));
+    let bound = 2.576 / (n as f64).sqrt();
+    let centred = |v: &[f64]| {
+        let mean = v.iter().sum::<f64>() / v.len().max(1) as f64;
+        v.iter().map(|x| x - mean).collect::<Vec<_>>()
+    };
+    // r_ab(τ) = (1/N) Σ_k a(k + τ) b(k).
+    let xcorr = |a: &[f64], b: &[f64], tau: isize| -> f64 {
+        let t = tau.unsigned_abs().min(n);
+        let s = if tau >= 0 {
+            dot(&a[t..], &b[..n - t])
+        } else {
+            dot(&a[..n - t], &b[t..])
+        };
+        s / n as f64
+    };
+    let eps: Vec<Vec<f64>> = eps.iter().map(|e| centred(e)).collect();
+    let us: Vec<Vec<f64>> = data.inputs().iter().map(|u| centred(&u[from..])).collect();
+    let autocorrelation: Vec<Vec<f64>> = eps
+        .iter()
+        .map(|e| {
+            let r0 = xcorr(e, e, 0);
+            (1..=m)
+                .into_par_iter()
+                .map(|t| {
+                    if r0 > 0.0 {
+                        xcorr(e, e, t as isize) / r0
+                    } else {
+                        0.0
+                    }
+                })
+                .collect()
+        })
+        .collect();
+    let cross_correlation: Vec<Vec<Vec<f64>>> = eps
+        .iter()
+        .map(|e| {
+            let re = xcorr(e, e, 0);
+            us.iter()
+                .map(|u| {
+                    let norm = (re * xcorr(u, u, 0)).sqrt();
+                    (-(m as isize)..=m as isize)
+                        .into_par_iter()
+                        .map(|t| {
+                            if norm > 0.0 {
+                                xcorr(e, u, t) / norm
+                            } else {
+                                0.0
+                            }
+                        })
+                        .collect()
+                })
+                .collect()
+        })
+        .collect();
+    let q = |r: &[f64]| n as f64 * r.iter().map(|x| x * x).sum::<f64>();
+    let q_white: Vec<f64> = autocorrelation.iter().map(|r| q(r)).collect();
+    let q_independent: Vec<Vec<f64>> = cross_correlation
+        .iter()
+        .map(|per| per.iter().map(|r| q(r)).collect())
+        .collect();
+    let (q_white_limit, q_independent_limit) = (chi2_99(m), chi2_99(2 * m + 1));
+    Ok(ResidualTest {
+        max_lag: m,
+        bound,
+        white: q_white.iter().all(|&v| v <= q_white_limit),
+        independent: q_independent
+            .iter()
+            .flatten()
+            .all(|&v| v <= q_independent_limit),
+        q_white,
+        q_white_limit,
+        q_independent,
+        q_independent_limit,
+        autocorrelation,
+        cross_correlation,
+    })
+}
