@@ -253,36 +253,16 @@ fn fast_f64(s: &[u8]) -> Option<f64> {
         b'+' => (false, 1),
         _ => (false, 0),
     };
-    let mut m: u64 = 0;
-    let mut sig = 0u32;
+    let (mut m, mut sig) = (0u64, 0u32);
+    let int = digits(s, &mut i, &mut m, &mut sig);
     let mut exp: i32 = 0;
-    let mut digits = 0;
-    while let Some(&c) = s.get(i) {
-        if !c.is_ascii_digit() {
-            break;
-        }
-        if m != 0 || c != b'0' {
-            sig += 1;
-        }
-        m = m.wrapping_mul(10).wrapping_add((c - b'0') as u64);
-        digits += 1;
-        i += 1;
-    }
+    let mut frac = 0;
     if s.get(i) == Some(&b'.') {
         i += 1;
-        while let Some(&c) = s.get(i) {
-            if !c.is_ascii_digit() {
-                break;
-            }
-            if m != 0 || c != b'0' {
-                sig += 1;
-            }
-            m = m.wrapping_mul(10).wrapping_add((c - b'0') as u64);
-            exp -= 1;
-            digits += 1;
-            i += 1;
-        }
+        frac = digits(s, &mut i, &mut m, &mut sig);
+        exp -= frac as i32;
     }
+    let digits = int + frac;
     if digits == 0 || sig > 15 {
         return None;
     }
@@ -327,6 +307,23 @@ fn fast_f64(s: &[u8]) -> Option<f64> {
         return None;
     };
     Some(if neg { -v } else { v })
+}
+
+/// Reads decimal digits at `s[*i..]` into `m` (wrapping: only used when `sig` ≤ 15),
+/// counting significant digits in `sig`; returns how many digits it read.
+fn digits(s: &[u8], i: &mut usize, m: &mut u64, sig: &mut u32) -> usize {
+    let start = *i;
+    while let Some(&c) = s.get(*i) {
+        if !c.is_ascii_digit() {
+            break;
+        }
+        if *m != 0 || c != b'0' {
+            *sig += 1;
+        }
+        *m = m.wrapping_mul(10).wrapping_add((c - b'0') as u64);
+        *i += 1;
+    }
+    *i - start
 }
 
 #[cfg(test)]
