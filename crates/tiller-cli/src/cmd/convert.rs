@@ -42,7 +42,7 @@ fn render(model: &Model, method: Option<Method>) -> Output {
             }
             Output { json, text: t }
         }
-        Model::Tf(g) => {
+        Model::Tf(g, _) => {
             let mut json = tf_json(g);
             if let Some(m) = method {
                 json["method"] = json!(m.name());
@@ -165,7 +165,10 @@ pub fn run_c2d(path: &Path, ts: f64, method: Method) -> Result<Output, CliError>
     let num = |e| CliError::at(&doc.file, "model", e);
     let d = match model {
         Model::Ss(s) => Model::Ss(Box::new(c2d(s, ts, method).map_err(num)?)),
-        Model::Tf(g) => Model::Tf(tiller::discretize::c2d_tfm(g, ts, method).map_err(num)?),
+        Model::Tf(g, names) => Model::Tf(
+            tiller::discretize::c2d_tfm(g, ts, method).map_err(num)?,
+            names.clone(),
+        ),
     };
     Ok(render(&d, Some(method)))
 }
@@ -189,7 +192,7 @@ pub fn run_d2c(path: &Path, method: Method) -> Result<Output, CliError> {
     let num = |e| CliError::at(&doc.file, "model", e);
     let c = match &spec.model {
         Model::Ss(s) => Model::Ss(Box::new(d2c(s, method).map_err(num)?)),
-        Model::Tf(g) => {
+        Model::Tf(g, names) => {
             let rows = g
                 .entries()
                 .iter()
@@ -200,7 +203,7 @@ pub fn run_d2c(path: &Path, method: Method) -> Result<Output, CliError> {
                 })
                 .collect::<Result<Vec<_>, _>>()
                 .map_err(num)?;
-            Model::Tf(TfMatrix::new(rows).map_err(num)?)
+            Model::Tf(TfMatrix::new(rows).map_err(num)?, names.clone())
         }
     };
     Ok(render(&c, Some(method)))
@@ -217,7 +220,7 @@ pub fn run_tf(path: &Path) -> Result<Output, CliError> {
             ss2tf(s).map_err(|e| CliError::at(&doc.file, "model", e))?,
             s.has_delay().then(|| s.io_delay()),
         ),
-        Model::Tf(g) => (g.clone(), None),
+        Model::Tf(g, _) => (g.clone(), None),
     };
     let mut json = tf_json(&g);
     json["delay"] = delay.as_ref().map_or(Value::Null, |d| out::mat(d.as_ref()));

@@ -4,7 +4,7 @@
 use super::Output;
 use crate::error::CliError;
 use crate::file::limits::MAX_DATA_BYTES;
-use crate::file::read_text;
+use crate::file::read_bytes;
 use crate::output as out;
 use crate::output::plot::{Labels, SeriesNames, plot};
 use serde_json::{Value, json};
@@ -14,8 +14,8 @@ use std::path::{Path, PathBuf};
 use tiller::discretize::{Method, d2c};
 use tiller::ident::signal::{prbs, prbs_period};
 use tiller::ident::{
-    Arx, ArxOrders, Column, Detrend, IdData, OeOptions, RlsOptions, arx, compare, oe_refine,
-    residual_test, rls, rls_best_validation,
+    Arx, ArxOrders, Column, Detrend, IdData, OeOptions, RlsOptions, arx, oe_refine, rls,
+    rls_best_validation, validate,
 };
 use tiller::lti::{TfMatrix, ss2tf};
 use tiller::signal::{CsvTable, Trace};
@@ -257,16 +257,16 @@ pub fn run_identify(a: &IdentifyArgs) -> Result<Output, CliError> {
             .map_err(|e| usage("--plot", e))?;
     }
     let lib = |e: tiller::IdentError| CliError::at(&file, "", e);
-    let text = read_text(&a.data, MAX_DATA_BYTES)?;
-    let table = CsvTable::parse(&text).map_err(|e| lib(e.into()))?;
+    let text = read_bytes(&a.data, MAX_DATA_BYTES)?;
+    let table = CsvTable::parse_bytes(&text).map_err(|e| lib(e.into()))?;
     drop(text);
-    let mut data = IdData::from_table(&table, &columns(&a.u), &columns(&a.y), a.ts).map_err(lib)?;
-    drop(table);
+    let mut data =
+        IdData::from_table_owned(table, &columns(&a.u), &columns(&a.y), a.ts).map_err(lib)?;
     if let Some(q) = a.decimate {
         data = data.decimate(q).map_err(|e| usage("--decimate", e))?;
     }
     let total = data.len();
-    let (est, val) = data.split(a.validate.unwrap_or(0.0)).map_err(lib)?;
+    let (mut est, mut val) = data.into_split(a.validate.unwrap_or(0.0)).map_err(lib)?;
     if a.validate.is_some() && val.is_none() {
         return Err(usage(
             "--validate",
@@ -274,8 +274,10 @@ pub fn run_identify(a: &IdentifyArgs) -> Result<Output, CliError> {
         ));
     }
     let trend = est.trend(detrend);
-    let est = est.detrended(&trend, 0);
-    let val = val.map(|v| v.detrended(&trend, est.len()));
+    est.detrend(&trend, 0);
+    if let Some(v) = val.as_mut() {
+        v.detrend(&trend, est.len());
+    }
     let mut json = json!({});
     let mut warnings: Vec<String> = Vec::new();
     let mut text = String::new();
@@ -357,8 +359,7 @@ pub fn run_identify(a: &IdentifyArgs) -> Result<Output, CliError> {
         Some(v) => ("validation", v),
         None => ("estimation", &est),
     };
-    let cmp = compare(&model, vdata).map_err(lib)?;
-    let resid = residual_test(&model, vdata, a.resid_lags).map_err(lib)?;
+    let (cmp, resid) = validate(&model, vdata, a.resid_lags).map_err(lib)?;
     let g = model.to_tf().map_err(lib)?;
     let delay = model.input_delay();
     let ss = model.to_ss().map_err(lib)?;

@@ -461,24 +461,67 @@ pub(super) fn matrix(n: &Node, key: &str) -> Result<Mat<f64>, KeyedErr> {
 /// larger than the cap, not UTF-8). Reads at most one byte past the cap, so a device
 /// such as /dev/zero, which never ends, is refused too.
 pub fn read_text(path: &Path, cap: u64) -> Result<String, CliError> {
-    use std::io::Read as _;
-    let file = path.display().to_string();
-    let mut bytes = Vec::new();
-    std::fs::File::open(path)
-        .and_then(|f| f.take(cap + 1).read_to_end(&mut bytes))
-        .map_err(|e| CliError::input(&file, "", format!("cannot read: {e}")))?;
-    if bytes.len() as u64 > cap {
-        return Err(CliError::input(
-            &file,
-            "",
-            format!("is larger than the {} MB an input file may hold", cap >> 20),
-        ));
-    }
+    let bytes = read_bytes(path, cap)?;
     String::from_utf8(bytes).map_err(|e| {
         CliError::input(
-            &file,
+            &path.display().to_string(),
             "",
             format!("is not UTF-8 text (byte {})", e.utf8_error().valid_up_to()),
         )
     })
+}
+
+/// The bytes of `path`, at most `cap` (errors as [`read_text`]'s). A large regular file
+/// is read as two halves on two threads: copying a 20 MB log out of the page cache costs
+/// as much as parsing it.
+pub fn read_bytes(path: &Path, cap: u64) -> Result<Vec<u8>, CliError> {
+    use std::io::Read as _;
+    let file = path.display().to_string();
+    let fail = |e: std::io::Error| CliError::input(&file, "", format!("cannot read: {e}"));
+    let f = std::fs::File::open(path).map_err(fail)?;
+    let meta = f.metadata().map_err(fail)?;
+    let too_big = || {
+        CliError::input(
+            &file,
+            "",
+            format!("is larger than the {} MB an input file may hold", cap >> 20),
+        )
+    };
+    if meta.is_file() && meta.len() > cap {
+        return Err(too_big());
+    }
+    #[cfg(unix)]
+    if meta.is_file() && meta.len() >= 8 << 20 {
+        return read_halves(&f, meta.len()).map_err(fail);
+    }
+    let mut bytes = Vec::new();
+    // Sized from the file's length, so a large file is read without regrowing.
+    let len = meta.len().min(cap + 1);
+    bytes.reserve_exact(usize::try_from(len).unwrap_or(0).saturating_add(1));
+    f.take(cap + 1).read_to_end(&mut bytes).map_err(fail)?;
+    if bytes.len() as u64 > cap {
+        return Err(too_big());
+    }
+    Ok(bytes)
+}
+
+/// A regular file of `len` bytes read as two halves in parallel; a file that changed
+/// length while being read is an error, not a torn read.
+#[cfg(unix)]
+fn read_halves(f: &std::fs::File, len: u64) -> std::io::Result<Vec<u8>> {
+    use std::os::unix::fs::FileExt as _;
+    let n = usize::try_from(len).map_err(std::io::Error::other)?;
+    let mut bytes = vec![0u8; n];
+    let (a, b) = bytes.split_at_mut(n / 2);
+    let off = a.len() as u64;
+    let (ra, rb) = std::thread::scope(|s| {
+        let h = s.spawn(|| f.read_exact_at(b, off));
+        (f.read_exact_at(a, 0), h.join())
+    });
+    ra?;
+    rb.map_err(|_| std::io::Error::other("a reader thread failed"))??;
+    if f.metadata()?.len() != len {
+        return Err(std::io::Error::other("the file changed while it was read"));
+    }
+    Ok(bytes)
 }

@@ -21,7 +21,7 @@ mod plants;
 pub mod scenario;
 pub mod simulation;
 
-pub use doc::{Doc, Node, Table, read_text, ts_message};
+pub use doc::{Doc, Node, Table, read_bytes, read_text, ts_message};
 pub use model::{
     Model, ModelSpec, NonlinearPlant, PLANTS, parse_method, parse_model, with_prewarp,
 };

@@ -15,8 +15,19 @@ use tiller::lti::{Domain, StateSpace, TfMatrix, tfm2ss};
 pub enum Model {
     /// A state-space model (boxed: it is much larger than a transfer matrix handle).
     Ss(Box<StateSpace>),
-    /// A (SISO or MIMO) transfer function.
-    Tf(TfMatrix),
+    /// A (SISO or MIMO) transfer function, with its signals' names when the file gives
+    /// them (`input_names`, `output_names`).
+    Tf(TfMatrix, IoNames),
+}
+
+/// The input and output names of a transfer-function model; the state-space view gets
+/// them (a realisation's states have no names).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct IoNames {
+    /// `input_names`.
+    pub inputs: Option<Vec<String>>,
+    /// `output_names`.
+    pub outputs: Option<Vec<String>>,
 }
 
 impl Model {
@@ -24,7 +35,9 @@ impl Model {
     pub fn to_ss(&self) -> tiller::error::Result<StateSpace> {
         match self {
             Model::Ss(s) => Ok((**s).clone()),
-            Model::Tf(g) => tfm2ss(g),
+            Model::Tf(g, names) => {
+                tfm2ss(g)?.with_names(None, names.inputs.clone(), names.outputs.clone())
+            }
         }
     }
 
@@ -32,7 +45,7 @@ impl Model {
     pub fn domain(&self) -> Domain {
         match self {
             Model::Ss(s) => s.domain(),
-            Model::Tf(g) => g.domain(),
+            Model::Tf(g, _) => g.domain(),
         }
     }
 }
@@ -138,7 +151,12 @@ pub fn parse_model(doc: &Doc) -> Result<ModelSpec, CliError> {
         (Model::Ss(Box::new(lin)), None)
     } else if t.has("num") || t.has("den") {
         t.only(TF_KEYS)?;
-        (Model::Tf(parse_tf(&t)?), None)
+        let g = parse_tf(&t)?;
+        let names = IoNames {
+            inputs: t.strings("input_names")?,
+            outputs: t.strings("output_names")?,
+        };
+        (Model::Tf(g, names), None)
     } else if t.has("a") {
         t.only(SS_KEYS)?;
         parse_ss(&t)?
@@ -169,9 +187,10 @@ pub fn parse_model(doc: &Doc) -> Result<ModelSpec, CliError> {
                     c2d(s, ts, method)
                         .map_err(|e| CliError::at(&doc.file, &t.key("discretize"), e))?,
                 )),
-                Model::Tf(g) => Model::Tf(
+                Model::Tf(g, names) => Model::Tf(
                     tiller::discretize::c2d_tfm(g, ts, method)
                         .map_err(|e| CliError::at(&doc.file, &t.key("discretize"), e))?,
+                    names.clone(),
                 ),
             };
             (sd, Some(model))

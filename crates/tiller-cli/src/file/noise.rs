@@ -26,7 +26,7 @@ pub(super) fn parse_noise(
     nt.only(&["w_var", "v_var", "w", "v"])?;
     let sys = match model {
         Model::Ss(s) => s,
-        Model::Tf(_) => return Err(t.err("noise", "noise variances need a state-space model")),
+        Model::Tf(..) => return Err(t.err("noise", "noise variances need a state-space model")),
     };
     let q = g.map_or(sys.n(), |g| g.ncols());
     let cov =

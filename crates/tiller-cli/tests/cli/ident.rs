@@ -74,6 +74,9 @@ fn identify_recovers_the_bench_model_and_writes_a_model_every_command_reads() {
     // The file is a [model] table that analyze, d2c, tf and design read unchanged.
     let a = json_of(&["analyze", o, "--json"]);
     assert_eq!(a["n"], 1);
+    // The signals keep the log's column names through the transfer function's realisation.
+    assert_eq!(a["input_names"], serde_json::json!(["u"]));
+    assert_eq!(a["output_names"], serde_json::json!(["y"]));
     let c = json_of(&["d2c", o, "--json"]);
     let pole = c["den"][0][0][1].as_f64().unwrap();
     let cont = v["continuous"]["den"][1].as_f64().unwrap();

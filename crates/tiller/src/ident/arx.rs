@@ -6,6 +6,7 @@ use super::lsq;
 use crate::error::IdentError;
 use crate::lti::{Domain, StateSpace, TfMatrix, ss2tf};
 use faer::Mat;
+use rayon::prelude::*;
 
 /// The orders of an ARX model: `na` poles (lags of every output), `nb` coefficients of
 /// each input polynomial, `nk` samples of input delay.
@@ -69,31 +70,32 @@ pub(crate) fn arx_regressor(
     k: usize,
     out: &mut [f64],
 ) {
+    // Offsets by addition, not `chunks_exact`: its length division is an integer `div`
+    // per call, which cost as much as the copies.
     let (na, nb) = (o.na, o.nb);
-    let (ys, us) = out.split_at_mut(y.len() * na);
-    for (d, yl) in ys.chunks_exact_mut(na.max(1)).zip(y) {
-        for (v, s) in d.iter_mut().zip(yl[k - na..k].iter().rev()) {
+    let mut at = 0;
+    for yl in y {
+        for (v, s) in out[at..at + na].iter_mut().zip(yl[k - na..k].iter().rev()) {
             *v = -s;
         }
+        at += na;
     }
     if nb > 0 {
         let hi = k - o.nk + 1;
-        for (d, um) in us.chunks_exact_mut(nb).zip(u) {
-            for (v, s) in d.iter_mut().zip(um[hi - nb..hi].iter().rev()) {
+        for um in u {
+            for (v, s) in out[at..at + nb]
+                .iter_mut()
+                .zip(um[hi - nb..hi].iter().rev())
+            {
                 *v = *s;
             }
+            at += nb;
         }
     }
 }
 
-/// Checks orders and data: enough rows, and inputs persistently exciting of order nb.
-pub(crate) fn check(data: &IdData, o: &ArxOrders) -> Result<(), IdentError> {
-    check_rows(data, o)?;
-    check_excitation(data, o)
-}
-
 /// Enough regression rows for the parameters.
-fn check_rows(data: &IdData, o: &ArxOrders) -> Result<(), IdentError> {
+pub(crate) fn check_rows(data: &IdData, o: &ArxOrders) -> Result<(), IdentError> {
     if data.nu() > 0 && o.nb == 0 && o.na == 0 {
         return Err(IdentError::Structure(
             "na = nb = 0: the model has no parameters".into(),
@@ -113,7 +115,7 @@ fn check_rows(data: &IdData, o: &ArxOrders) -> Result<(), IdentError> {
 }
 
 /// Persistent excitation of each input of order nb: the rank of its nb-lag Hankel matrix.
-fn check_excitation(data: &IdData, o: &ArxOrders) -> Result<(), IdentError> {
+pub(crate) fn check_excitation(data: &IdData, o: &ArxOrders) -> Result<(), IdentError> {
     let n = data.len();
     if o.nb > 0 {
         for (m, u) in data.inputs().iter().enumerate() {
@@ -460,12 +462,20 @@ impl Arx {
         self.check_data(data)?;
         let o = self.orders;
         let mut out: Vec<Vec<f64>> = data.outputs().to_vec();
-        let mut phi = vec![0.0; o.params(self.ny, self.nu)];
-        for k in o.lag()..data.len() {
-            arx_regressor(&o, data.outputs(), data.inputs(), k, &mut phi);
-            for (o_j, th) in out.iter_mut().zip(&self.theta) {
-                o_j[k] = dot(&phi, th);
-            }
+        let (p, lag) = (o.params(self.ny, self.nu), o.lag());
+        // Each prediction reads only measured data: blocks of samples in parallel.
+        const BLOCK: usize = 1 << 14;
+        for (o_j, th) in out.iter_mut().zip(&self.theta) {
+            o_j.par_chunks_mut(BLOCK)
+                .enumerate()
+                .for_each(|(c, chunk)| {
+                    let mut phi = vec![0.0; p];
+                    let k0 = c * BLOCK;
+                    for (k, v) in (k0..).zip(chunk.iter_mut()).skip(lag.saturating_sub(k0)) {
+                        arx_regressor(&o, data.outputs(), data.inputs(), k, &mut phi);
+                        *v = dot(&phi, th);
+                    }
+                });
         }
         Ok(out)
     }

@@ -203,41 +203,38 @@ impl IdData {
         y: &[Column],
         ts: Option<f64>,
     ) -> Result<IdData, IdentError> {
-        let mut used: Vec<usize> = Vec::new();
-        let mut pick = |c: &Column| -> Result<usize, IdentError> {
-            let j = c.resolve(table)?;
-            if used.contains(&j) {
-                return Err(IdentError::ColumnTwice {
-                    name: table.names()[j].clone(),
-                });
-            }
-            used.push(j);
-            Ok(j)
-        };
-        let uj = u.iter().map(&mut pick).collect::<Result<Vec<_>, _>>()?;
-        let yj = y.iter().map(&mut pick).collect::<Result<Vec<_>, _>>()?;
-        let time = table
-            .names()
-            .iter()
-            .position(|n| n.eq_ignore_ascii_case("t") || n.eq_ignore_ascii_case("time"));
-        if let Some(tj) = time
-            && used.contains(&tj)
-        {
-            return Err(IdentError::ColumnTwice {
-                name: table.names()[tj].clone(),
-            });
-        }
-        let ts = match (ts, time) {
-            (Some(ts), _) => ts,
-            (None, Some(tj)) => uniform_step(table, tj)?,
-            (None, None) => return Err(IdentError::NoSampleTime),
-        };
+        let (uj, yj, ts) = pick_columns(table, u, y, ts)?;
         let col = |j: &usize| table.column(*j).to_vec();
         let name = |j: &usize| table.names()[*j].clone();
         IdData::named(
             ts,
             uj.iter().map(col).collect(),
             yj.iter().map(col).collect(),
+            uj.iter().map(name).collect(),
+            yj.iter().map(name).collect(),
+        )
+    }
+
+    /// [`IdData::from_table`] taking the table, whose columns are then moved, not copied
+    /// (a 10⁶-row log is 8 MB a column).
+    pub fn from_table_owned(
+        table: CsvTable,
+        u: &[Column],
+        y: &[Column],
+        ts: Option<f64>,
+    ) -> Result<IdData, IdentError> {
+        let (uj, yj, ts) = pick_columns(&table, u, y, ts)?;
+        let (names, mut cols) = table.into_columns();
+        let mut take = |j: &usize| std::mem::take(&mut cols[*j]);
+        let (us, ys) = (
+            uj.iter().map(&mut take).collect(),
+            yj.iter().map(&mut take).collect(),
+        );
+        let name = |j: &usize| names[*j].clone();
+        IdData::named(
+            ts,
+            us,
+            ys,
             uj.iter().map(name).collect(),
             yj.iter().map(name).collect(),
         )
@@ -304,6 +301,12 @@ impl IdData {
     /// `data(1:k)` and `data(k+1:end)` the same way): `(estimation, validation)`.
     /// `fraction` must lie in [0, 1); 0 gives no validation part.
     pub fn split(&self, fraction: f64) -> Result<(IdData, Option<IdData>), IdentError> {
+        self.clone().into_split(fraction)
+    }
+
+    /// [`IdData::split`] taking the data: the estimation part keeps their buffers and only
+    /// the validation part is copied.
+    pub fn into_split(mut self, fraction: f64) -> Result<(IdData, Option<IdData>), IdentError> {
         if !(0.0..1.0).contains(&fraction) {
             return Err(IdentError::Range {
                 name: "validation fraction",
@@ -314,9 +317,17 @@ impl IdData {
         let n = self.len();
         let nv = (fraction * n as f64).floor() as usize;
         if nv == 0 {
-            return Ok((self.clone(), None));
+            return Ok((self, None));
         }
-        Ok((self.slice(0, n - nv), Some(self.slice(n - nv, n))))
+        let cut = |s: &mut Vec<Vec<f64>>| s.iter_mut().map(|v| v.split_off(n - nv)).collect();
+        let val = IdData {
+            ts: self.ts,
+            u: cut(&mut self.u),
+            y: cut(&mut self.y),
+            u_names: self.u_names.clone(),
+            y_names: self.y_names.clone(),
+        };
+        Ok((self, Some(val)))
     }
 
     /// The trend of each signal ([`Detrend`]), computed on these data.
@@ -331,24 +342,26 @@ impl IdData {
     /// data the trend was computed on (the validation part continues the line of the
     /// estimation part).
     pub fn detrended(&self, trend: &Trend, offset: usize) -> IdData {
-        let sub = |s: &Vec<Vec<f64>>, tr: &[(f64, f64)]| -> Vec<Vec<f64>> {
-            s.iter()
-                .zip(tr)
-                .map(|(v, &(a, b))| {
-                    v.iter()
-                        .enumerate()
-                        .map(|(k, x)| x - (a + b * (k + offset) as f64))
-                        .collect()
-                })
-                .collect()
+        let mut d = self.clone();
+        d.detrend(trend, offset);
+        d
+    }
+
+    /// [`IdData::detrended`] in place (no trend, as [`Detrend::None`] gives, leaves the
+    /// samples untouched).
+    pub fn detrend(&mut self, trend: &Trend, offset: usize) {
+        let sub = |s: &mut Vec<Vec<f64>>, tr: &[(f64, f64)]| {
+            for (v, &(a, b)) in s.iter_mut().zip(tr) {
+                if a == 0.0 && b == 0.0 {
+                    continue;
+                }
+                for (k, x) in v.iter_mut().enumerate() {
+                    *x -= a + b * (k + offset) as f64;
+                }
+            }
         };
-        IdData {
-            ts: self.ts,
-            u: sub(&self.u, &trend.u),
-            y: sub(&self.y, &trend.y),
-            u_names: self.u_names.clone(),
-            y_names: self.y_names.clone(),
-        }
+        sub(&mut self.u, &trend.u);
+        sub(&mut self.y, &trend.y);
     }
 
     /// Every `q`-th sample after an anti-aliasing low-pass filter, at sample time q·Ts.
@@ -406,6 +419,46 @@ impl IdData {
             self.y_names.clone(),
         )
     }
+}
+
+/// The input and output columns of `table` (each used once, the time column by neither)
+/// and the sample time.
+fn pick_columns(
+    table: &CsvTable,
+    u: &[Column],
+    y: &[Column],
+    ts: Option<f64>,
+) -> Result<(Vec<usize>, Vec<usize>, f64), IdentError> {
+    let mut used: Vec<usize> = Vec::new();
+    let mut pick = |c: &Column| -> Result<usize, IdentError> {
+        let j = c.resolve(table)?;
+        if used.contains(&j) {
+            return Err(IdentError::ColumnTwice {
+                name: table.names()[j].clone(),
+            });
+        }
+        used.push(j);
+        Ok(j)
+    };
+    let uj = u.iter().map(&mut pick).collect::<Result<Vec<_>, _>>()?;
+    let yj = y.iter().map(&mut pick).collect::<Result<Vec<_>, _>>()?;
+    let time = table
+        .names()
+        .iter()
+        .position(|n| n.eq_ignore_ascii_case("t") || n.eq_ignore_ascii_case("time"));
+    if let Some(tj) = time
+        && used.contains(&tj)
+    {
+        return Err(IdentError::ColumnTwice {
+            name: table.names()[tj].clone(),
+        });
+    }
+    let ts = match (ts, time) {
+        (Some(ts), _) => ts,
+        (None, Some(tj)) => uniform_step(table, tj)?,
+        (None, None) => return Err(IdentError::NoSampleTime),
+    };
+    Ok((uj, yj, ts))
 }
 
 /// The step of a time column, checked uniform to 1e-6 relative.

@@ -42,4 +42,5 @@ pub use rls::{MAX_CANDIDATES, Rls, RlsOptions, RlsSelection, rls, rls_best_valid
 pub use step_fit::{StepFit, fopdt_from_step};
 pub use validate::{
     Comparison, RESID_LAGS, ResidualTest, chi2_99, compare, fit_percent, mse, residual_test,
+    validate,
 };

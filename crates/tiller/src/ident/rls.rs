@@ -1,7 +1,7 @@
 //! Recursive least squares with a forgetting factor, for ARX models (the helicopter
 //! thesis's estimator), with the thesis's choice of the best iterate on validation data.
 
-use super::arx::{Arx, ArxOrders, arx_regressor, check, scaled};
+use super::arx::{Arx, ArxOrders, arx_regressor, check_excitation, check_rows, scaled};
 use super::data::IdData;
 use crate::error::IdentError;
 use faer::Mat;
@@ -59,15 +59,15 @@ impl RlsOptions {
 }
 
 /// The recursive least-squares estimator: one symmetric P for every output (the outputs
-/// share their regressor), θ per output. Each [`Rls::update`] costs about 2p² multiply-adds
-/// and allocates nothing.
+/// share their regressor), θ per output. Each [`Rls::update`] costs about 2p²
+/// multiply-adds and allocates nothing.
 ///
 /// With g = Pφ and s = λ + φᵀg: θ_j += g (y_j − φᵀθ_j)/s, P = (P − g gᵀ/s)/λ. P is kept as
-/// μ·Q: with q = Qφ the update is Q −= h hᵀ, h = q √(μ/s), and μ /= λ, so neither the
-/// division by λ nor a separate scaling touches the p² entries. h_i h_j is the same number
-/// for (i, j) and (j, i), so Q stays exactly symmetric: with forgetting that matters, as an
+/// μ·Q: with q = Qφ the update is Q −= (μ/s) (q qᵀ) and μ /= λ, so neither the division
+/// by λ nor a separate scaling touches the p² entries. q_i q_j is the same number for
+/// (i, j) and (j, i), so Q stays exactly symmetric: with forgetting that matters, as an
 /// antisymmetric rounding error is not damped by the update and grows as λ⁻ᵏ (10²⁶ after
-/// 3000 samples at λ = 0.98).
+/// 3000 samples at λ = 0.98, in a first version that scaled q before the product).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Rls {
     p: usize,
@@ -97,7 +97,7 @@ impl Rls {
             theta: vec![vec![0.0; p]; ny],
             q: vec![0.0; p * p],
             mu: 1.0,
-            g: vec![0.0; p],
+            g: vec![0.0; 2 * p],
             lambda,
             p0,
             updates: 0,
@@ -140,66 +140,79 @@ impl Rls {
 
     fn update_dyn(&mut self, phi: &[f64], y: &[f64]) {
         let (p, mu) = (self.p, self.mu);
-        // q = Qφ as a sum of Q's rows (Q is symmetric): axpys, which vectorise.
-        let q = &mut self.g;
+        let (q, qb) = self.g.split_at_mut(p);
         q.iter_mut().for_each(|v| *v = 0.0);
-        for (row, &f) in self.q.chunks_exact(p).zip(phi) {
-            for (qi, r) in q.iter_mut().zip(row) {
-                *qi += f * r;
+        qb.iter_mut().for_each(|v| *v = 0.0);
+        for i in (0..p.saturating_sub(1)).step_by(2) {
+            let (r0, r1) = self.q[i * p..(i + 2) * p].split_at(p);
+            let (f0, f1) = (phi[i], phi[i + 1]);
+            for (((a, b), x0), x1) in q.iter_mut().zip(qb.iter_mut()).zip(r0).zip(r1) {
+                *a += f0 * x0;
+                *b += f1 * x1;
             }
         }
-        let s = self.lambda + mu * phi.iter().zip(q.iter()).fold(0.0, |a, (x, y)| a + x * y);
-        let inv_s = 1.0 / s;
+        if p % 2 == 1 {
+            let f = phi[p - 1];
+            for (a, x) in q.iter_mut().zip(&self.q[(p - 1) * p..]) {
+                *a += f * x;
+            }
+        }
+        for (a, b) in q.iter_mut().zip(qb.iter()) {
+            *a += b;
+        }
+        let c = mu / (self.lambda + mu * dot(phi, q));
         for (th, &yj) in self.theta.iter_mut().zip(y) {
-            let pred = phi.iter().zip(th.iter()).fold(0.0, |a, (x, t)| a + x * t);
-            let e = mu * (yj - pred) * inv_s;
+            let e = (yj - dot(phi, th)) * c;
             for (t, qi) in th.iter_mut().zip(q.iter()) {
                 *t += qi * e;
             }
         }
-        let c = (mu * inv_s).sqrt();
-        q.iter_mut().for_each(|v| *v *= c);
-        for (row, &hi) in self.q.chunks_exact_mut(p).zip(q.iter()) {
-            for (qij, hj) in row.iter_mut().zip(q.iter()) {
-                *qij -= hi * hj;
+        for (row, &qi) in self.q.chunks_exact_mut(p).zip(q.iter()) {
+            for (r, &qj) in row.iter_mut().zip(q.iter()) {
+                *r -= c * (qi * qj);
             }
         }
     }
 
-    /// [`Rls::update_dyn`] with p = N known at compile time.
+    /// [`Rls::update_dyn`] with p = N known at compile time and the work vectors on the
+    /// stack, so the loops unroll and vectorise: the same operations in the same order.
     #[inline]
     fn update_fixed<const N: usize>(&mut self, phi: &[f64], y: &[f64]) {
-        let mu = self.mu;
         let (rows, _) = self.q.as_chunks_mut::<N>();
-        let (Ok(phi), Ok(q)) = (
+        let (Ok(qm), Ok(phi)) = (
+            <&mut [[f64; N]; N]>::try_from(rows),
             <&[f64; N]>::try_from(phi),
-            <&mut [f64; N]>::try_from(&mut self.g[..]),
         ) else {
             return;
         };
-        *q = [0.0; N];
-        for (row, &f) in rows.iter().zip(phi) {
-            for (qi, r) in q.iter_mut().zip(row) {
-                *qi += f * r;
+        let (mut q, mut qb) = ([0.0; N], [0.0; N]);
+        for i in (0..N.saturating_sub(1)).step_by(2) {
+            for j in 0..N {
+                q[j] += phi[i] * qm[i][j];
+                qb[j] += phi[i + 1] * qm[i + 1][j];
             }
         }
-        let s = self.lambda + mu * phi.iter().zip(q.iter()).fold(0.0, |a, (x, y)| a + x * y);
-        let inv_s = 1.0 / s;
+        if N % 2 == 1 {
+            for j in 0..N {
+                q[j] += phi[N - 1] * qm[N - 1][j];
+            }
+        }
+        for j in 0..N {
+            q[j] += qb[j];
+        }
+        let c = self.mu / (self.lambda + self.mu * dot(phi, &q));
         for (th, &yj) in self.theta.iter_mut().zip(y) {
             let Ok(th) = <&mut [f64; N]>::try_from(&mut th[..]) else {
                 continue;
             };
-            let pred = phi.iter().zip(th.iter()).fold(0.0, |a, (x, t)| a + x * t);
-            let e = mu * (yj - pred) * inv_s;
-            for (t, qi) in th.iter_mut().zip(q.iter()) {
-                *t += qi * e;
+            let e = (yj - dot(phi, th)) * c;
+            for j in 0..N {
+                th[j] += q[j] * e;
             }
         }
-        let c = (mu * inv_s).sqrt();
-        q.iter_mut().for_each(|v| *v *= c);
-        for (row, &hi) in rows.iter_mut().zip(q.iter()) {
-            for (qij, hj) in row.iter_mut().zip(q.iter()) {
-                *qij -= hi * hj;
+        for i in 0..N {
+            for j in 0..N {
+                qm[i][j] -= c * (q[i] * q[j]);
             }
         }
     }
@@ -220,6 +233,18 @@ impl Rls {
     pub fn updates(&self) -> usize {
         self.updates
     }
+}
+
+/// xᵀy with four accumulators: the critical path from one sample to the next is
+/// q = Qφ → s → μ/s → Q, so q sums Q's rows in two interleaved halves and the dots
+/// shorten their dependent-add chains four-fold.
+#[inline(always)]
+fn dot(x: &[f64], y: &[f64]) -> f64 {
+    let mut acc = [0.0; 4];
+    for (i, (u, v)) in x.iter().zip(y).enumerate() {
+        acc[i % 4] += u * v;
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3])
 }
 
 /// Runs [`Rls`] over `data` for an ARX model of `orders`, one update per regression row
@@ -249,11 +274,19 @@ where
     F: FnMut(usize, &[Vec<f64>]),
 {
     opts.check()?;
-    check(data, &orders)?;
     let (ny, nu) = (data.ny(), data.nu());
     let p = orders.params(ny, nu);
+    // The excitation check (a QR of the input's Hankel matrix) runs on another core while
+    // this one runs the sequential recursion; its verdict is taken before any result.
+    check_rows(data, &orders)?;
     let mut est = Rls::new(p, ny, opts.lambda, opts.p0)?;
-    drive(&mut est, data, &orders, opts.reset_every, &mut on_iterate);
+    std::thread::scope(|s| {
+        let excited = s.spawn(|| check_excitation(data, &orders));
+        drive(&mut est, data, &orders, opts.reset_every, &mut on_iterate);
+        excited
+            .join()
+            .unwrap_or_else(|e| std::panic::resume_unwind(e))
+    })?;
     finish(data, orders, &est)
 }
 
@@ -413,4 +446,40 @@ pub fn rls_best_validation(
         candidates: scored.len(),
         stride,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fixed_and_dynamic_updates_agree_bit_for_bit_and_keep_p_symmetric() {
+        for p in [1usize, 2, 5, 7, 10] {
+            let mut a = Rls::new(p, 2, 0.97, 1e4).unwrap();
+            let mut b = a.clone();
+            let mut x: u64 = 11;
+            let mut rnd = || {
+                x = x
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+            };
+            for _ in 0..500 {
+                let phi: Vec<f64> = (0..p).map(|_| rnd()).collect();
+                let y = [rnd(), rnd()];
+                a.update(&phi, &y);
+                b.update_dyn(&phi, &y);
+                b.updates += 1;
+                b.mu /= b.lambda;
+            }
+            assert_eq!(a.q, b.q, "p = {p}");
+            assert_eq!(a.theta, b.theta, "p = {p}");
+            let c = a.covariance();
+            for i in 0..p {
+                for j in 0..p {
+                    assert_eq!(c[i * p + j].to_bits(), c[j * p + i].to_bits());
+                }
+            }
+        }
+    }
 }

@@ -71,6 +71,20 @@ pub fn compare(model: &Arx, data: &IdData) -> Result<Comparison, IdentError> {
     })
 }
 
+/// [`compare`] and [`residual_test`] of `model` on `data`, run side by side (the free
+/// run is sequential, so the residual tests fill the other cores meanwhile).
+pub fn validate(
+    model: &Arx,
+    data: &IdData,
+    max_lag: usize,
+) -> Result<(Comparison, ResidualTest), IdentError> {
+    let (c, r) = rayon::join(
+        || compare(model, data),
+        || residual_test(model, data, max_lag),
+    );
+    Ok((c?, r?))
+}
+
 /// The residual tests on the one-step prediction errors ε (Ljung, *System
 /// Identification*, 2nd ed., §16.6): the normalised autocorrelation of each output's ε at
 /// lags 1…M and the cross-correlation of each input with each ε at lags −M…M, with
@@ -141,49 +155,35 @@ pub fn residual_test(
         let mean = v.iter().sum::<f64>() / v.len().max(1) as f64;
         v.iter().map(|x| x - mean).collect::<Vec<_>>()
     };
-    // r_ab(τ) = (1/N) Σ_k a(k + τ) b(k).
-    let xcorr = |a: &[f64], b: &[f64], tau: isize| -> f64 {
-        let t = tau.unsigned_abs().min(n);
-        let s = if tau >= 0 {
-            dot(&a[t..], &b[..n - t])
-        } else {
-            dot(&a[..n - t], &b[t..])
-        };
-        s / n as f64
-    };
     let eps: Vec<Vec<f64>> = eps.iter().map(|e| centred(e)).collect();
     let us: Vec<Vec<f64>> = data.inputs().iter().map(|u| centred(&u[from..])).collect();
+    let nf = n as f64;
     let autocorrelation: Vec<Vec<f64>> = eps
         .iter()
         .map(|e| {
-            let r0 = xcorr(e, e, 0);
+            let r = lagged_dots(e, e, m);
             (1..=m)
-                .into_par_iter()
-                .map(|t| {
-                    if r0 > 0.0 {
-                        xcorr(e, e, t as isize) / r0
-                    } else {
-                        0.0
-                    }
-                })
+                .map(|t| if r[0] > 0.0 { r[t] / r[0] } else { 0.0 })
                 .collect()
         })
         .collect();
     let cross_correlation: Vec<Vec<Vec<f64>>> = eps
         .iter()
         .map(|e| {
-            let re = xcorr(e, e, 0);
+            let re = dot(e, e) / nf;
             us.iter()
                 .map(|u| {
-                    let norm = (re * xcorr(u, u, 0)).sqrt();
+                    let norm = (re * (dot(u, u) / nf)).sqrt();
+                    // τ ≥ 0: Σ ε(k + τ) u(k); τ < 0: Σ ε(k) u(k + |τ|).
+                    let (ahead, behind) = (lagged_dots(e, u, m), lagged_dots(u, e, m));
                     (-(m as isize)..=m as isize)
-                        .into_par_iter()
                         .map(|t| {
-                            if norm > 0.0 {
-                                xcorr(e, u, t) / norm
+                            let s = if t >= 0 {
+                                ahead[t as usize]
                             } else {
-                                0.0
-                            }
+                                behind[t.unsigned_abs()]
+                            };
+                            if norm > 0.0 { s / nf / norm } else { 0.0 }
                         })
                         .collect()
                 })
@@ -212,4 +212,61 @@ pub fn residual_test(
         autocorrelation,
         cross_correlation,
     })
+}
+
+/// Σ_k a(k + τ) b(k) for τ = 0…m (k from 0 while k + τ < N). All lags are summed block
+/// by block, so each block of a and b is read from cache m + 1 times and from memory once
+/// (lag by lag, 76 passes over two 8 MB signals were bound by memory bandwidth); blocks run
+/// in parallel and their sums are added in block order, so the result does not depend on
+/// the number of threads.
+pub(crate) fn lagged_dots(a: &[f64], b: &[f64], m: usize) -> Vec<f64> {
+    const BLOCK: usize = 2048;
+    let n = a.len().min(b.len());
+    let partial: Vec<Vec<f64>> = (0..n.div_ceil(BLOCK))
+        .into_par_iter()
+        .map(|blk| {
+            let k0 = blk * BLOCK;
+            let k1 = (k0 + BLOCK).min(n);
+            (0..=m)
+                .map(|t| {
+                    let hi = k1.min(n.saturating_sub(t));
+                    if k0 < hi {
+                        dot(&a[k0 + t..hi + t], &b[k0..hi])
+                    } else {
+                        0.0
+                    }
+                })
+                .collect()
+        })
+        .collect();
+    let mut out = vec![0.0; m + 1];
+    for p in &partial {
+        for (o, v) in out.iter_mut().zip(p) {
+            *o += v;
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn blocked_lagged_dots_equal_the_direct_sums() {
+        let n = 5000;
+        let a: Vec<f64> = (0..n)
+            .map(|k| ((k * 37 % 101) as f64 - 50.0) / 7.0)
+            .collect();
+        let b: Vec<f64> = (0..n)
+            .map(|k| ((k * 11 % 53) as f64 - 26.0) / 3.0)
+            .collect();
+        let r = lagged_dots(&a, &b, 30);
+        for (t, &v) in r.iter().enumerate() {
+            let want: f64 = (0..n - t).map(|k| a[k + t] * b[k]).sum();
+            assert!((v - want).abs() <= 1e-12 * want.abs().max(1.0), "lag {t}");
+        }
+        // More lags than samples: the empty sums are 0.
+        assert_eq!(lagged_dots(&a[..3], &b[..3], 5)[4], 0.0);
+    }
 }

@@ -35,7 +35,12 @@ impl CsvTable {
     /// # Ok::<(), tiller::error::CsvError>(())
     /// ```
     pub fn parse(text: &str) -> Result<CsvTable, CsvError> {
-        let bytes = text.as_bytes();
+        CsvTable::parse_bytes(text.as_bytes())
+    }
+
+    /// [`CsvTable::parse`] on bytes that need not be UTF-8: numbers are ASCII, and a
+    /// header name or a cell that is not valid UTF-8 is shown lossily in its error.
+    pub fn parse_bytes(bytes: &[u8]) -> Result<CsvTable, CsvError> {
         // The header: the first line that is neither blank nor a comment.
         let mut pos = 0;
         let mut line = 0usize;
@@ -64,24 +69,58 @@ impl CsvTable {
             first.push(acc);
             acc += c;
         }
-        let parts: Vec<Result<Part, CsvError>> = chunks
+        // Each chunk writes its rows straight into its own range of the final columns
+        // (as many rows as it has line ends, one more when it ends without one); the
+        // ranges are closed up afterwards, which moves nothing unless some lines were
+        // blank or comments.
+        let bounds: Vec<usize> = chunks
+            .iter()
+            .zip(&counts)
+            .map(|(c, &k)| k + usize::from(c.last().is_some_and(|&b| b != b'\n')))
+            .collect();
+        let total: usize = bounds.iter().sum();
+        let w = names.len();
+        let mut columns: Vec<Vec<f64>> = (0..w).map(|_| vec![0.0; total]).collect();
+        let mut lines = vec![0u32; total];
+        let mut outs: Vec<(Vec<&mut [f64]>, &mut [u32])> = Vec::with_capacity(chunks.len());
+        {
+            let mut rest: Vec<&mut [f64]> = columns.iter_mut().map(|c| &mut c[..]).collect();
+            let mut lrest: &mut [u32] = &mut lines[..];
+            for &b in &bounds {
+                let mut cols = Vec::with_capacity(w);
+                for r in rest.iter_mut() {
+                    let (head, tail) = std::mem::take(r).split_at_mut(b);
+                    cols.push(head);
+                    *r = tail;
+                }
+                let (lh, lt) = std::mem::take(&mut lrest).split_at_mut(b);
+                lrest = lt;
+                outs.push((cols, lh));
+            }
+        }
+        let rows: Vec<Result<usize, CsvError>> = chunks
             .par_iter()
             .zip(first.par_iter())
-            .map(|(c, &l0)| parse_chunk(c, l0, &names))
+            .zip(outs.par_iter_mut())
+            .map(|((c, &l0), (cols, ls))| parse_chunk(c, l0, &names, cols, ls))
             .collect();
-        let mut columns: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
-        let mut lines = Vec::new();
-        for p in parts {
-            let p = p?;
-            for (col, part) in columns.iter_mut().zip(p.columns) {
-                if col.is_empty() {
-                    *col = part;
-                } else {
-                    col.extend_from_slice(&part);
+        let mut at = 0;
+        let mut start = 0;
+        for (r, &b) in rows.into_iter().zip(&bounds) {
+            let r = r?;
+            if start != at {
+                for c in columns.iter_mut() {
+                    c.copy_within(start..start + r, at);
                 }
+                lines.copy_within(start..start + r, at);
             }
-            lines.extend_from_slice(&p.lines);
+            at += r;
+            start += b;
         }
+        for c in columns.iter_mut() {
+            c.truncate(at);
+        }
+        lines.truncate(at);
         if lines.is_empty() {
             return Err(CsvError::NoSamples);
         }
@@ -122,11 +161,11 @@ impl CsvTable {
     pub fn header_line(&self) -> usize {
         self.header_line
     }
-}
 
-struct Part {
-    columns: Vec<Vec<f64>>,
-    lines: Vec<u32>,
+    /// The names and the columns, moved out of the table.
+    pub fn into_columns(self) -> (Vec<String>, Vec<Vec<f64>>) {
+        (self.names, self.columns)
+    }
 }
 
 fn memchr(b: u8, s: &[u8]) -> Option<usize> {
@@ -176,55 +215,123 @@ fn split_lines(body: &[u8], n: usize) -> Vec<&[u8]> {
     out
 }
 
-fn parse_chunk(chunk: &[u8], line0: usize, names: &[String]) -> Result<Part, CsvError> {
-    let w = names.len();
-    let guess = chunk.len() / (4 * w).max(8) + 1;
-    let mut columns: Vec<Vec<f64>> = (0..w).map(|_| Vec::with_capacity(guess)).collect();
-    let mut lines = Vec::with_capacity(guess);
+/// Parses a block of whole lines. Each line is first tried by [`fast_line`], one pass
+/// over its bytes that parses every cell as it goes; a line it does not take (a comment,
+/// a blank line, a number for the standard parser, a malformed cell) goes through the
+/// general path, which gives the same values and names any error.
+fn parse_chunk(
+    chunk: &[u8],
+    line0: usize,
+    names: &[String],
+    columns: &mut [&mut [f64]],
+    lines: &mut [u32],
+) -> Result<usize, CsvError> {
+    let mut row = vec![0.0; names.len()];
     let mut line = line0;
-    for raw in chunk.split(|&b| b == b'\n') {
+    let mut i = 0;
+    let mut at = 0;
+    while i < chunk.len() {
         line += 1;
-        let l = trim(raw);
-        if l.is_empty() || l[0] == b'#' {
-            continue;
-        }
-        let mut got = 0;
-        for cell in l.split(|&b| b == b',') {
-            if got < w {
-                let c = trim(cell);
-                let column = || names[got].clone();
-                if c.is_empty() {
-                    return Err(CsvError::Missing {
-                        line,
-                        column: column(),
-                    });
+        let next = match fast_line(chunk, i, &mut row) {
+            Some(next) => next,
+            None => {
+                let end = memchr(b'\n', &chunk[i..]).map_or(chunk.len(), |k| i + k);
+                if !general_line(&chunk[i..end], line, names, &mut row)? {
+                    i = end + 1;
+                    continue;
                 }
-                let cell_text = || String::from_utf8_lossy(c).into_owned();
-                let v = parse_f64(c).ok_or_else(|| CsvError::NotNumber {
+                end + 1
+            }
+        };
+        // A line is a row only up to the chunk's count of line ends (its bound).
+        for (c, &v) in columns.iter_mut().zip(&row) {
+            c[at] = v;
+        }
+        lines[at] = u32::try_from(line).unwrap_or(u32::MAX);
+        at += 1;
+        i = next;
+    }
+    Ok(at)
+}
+
+/// The common line: `w` cells of [`fast_prefix`] numbers, with spaces, tabs or a `\r`
+/// around them, separated by commas, ending at `\n` or at the end of `b`. Writes the
+/// values to `row` and returns where the next line starts.
+#[inline]
+fn fast_line(b: &[u8], mut i: usize, row: &mut [f64]) -> Option<usize> {
+    let w = row.len();
+    let space = |c: u8| c == b' ' || c == b'\t' || c == b'\r';
+    for (j, slot) in row.iter_mut().enumerate() {
+        while b.get(i).is_some_and(|&c| space(c)) {
+            i += 1;
+        }
+        let (v, end) = fast_prefix(b, i)?;
+        i = end;
+        while b.get(i).is_some_and(|&c| space(c)) {
+            i += 1;
+        }
+        if j + 1 < w {
+            if b.get(i) != Some(&b',') {
+                return None;
+            }
+            i += 1;
+        }
+        *slot = v;
+    }
+    match b.get(i) {
+        None => Some(i),
+        Some(b'\n') => Some(i + 1),
+        _ => None,
+    }
+}
+
+/// One line (without its `\n`) by the general rules: `Ok(false)` for a blank or comment
+/// line, else its cells in `row`, or the error naming the line and the column.
+fn general_line(
+    raw: &[u8],
+    line: usize,
+    names: &[String],
+    row: &mut [f64],
+) -> Result<bool, CsvError> {
+    let w = names.len();
+    let l = trim(raw);
+    if l.is_empty() || l[0] == b'#' {
+        return Ok(false);
+    }
+    let mut got = 0;
+    for cell in l.split(|&b| b == b',') {
+        if got < w {
+            let c = trim(cell);
+            let column = || names[got].clone();
+            if c.is_empty() {
+                return Err(CsvError::Missing {
+                    line,
+                    column: column(),
+                });
+            }
+            let cell_text = || String::from_utf8_lossy(c).into_owned();
+            let v = parse_f64(c).ok_or_else(|| CsvError::NotNumber {
+                line,
+                column: column(),
+                cell: cell_text(),
+            })?;
+            if !v.is_finite() {
+                return Err(CsvError::NotFinite {
                     line,
                     column: column(),
                     cell: cell_text(),
-                })?;
-                if !v.is_finite() {
-                    return Err(CsvError::NotFinite {
-                        line,
-                        column: column(),
-                        cell: cell_text(),
-                    });
-                }
-                columns[got].push(v);
+                });
             }
-            got += 1;
+            row[got] = v;
         }
-        if got != w {
-            return Err(CsvError::Cells { line, got, want: w });
-        }
-        lines.push(u32::try_from(line).unwrap_or(u32::MAX));
+        got += 1;
     }
-    Ok(Part { columns, lines })
+    if got != w {
+        return Err(CsvError::Cells { line, got, want: w });
+    }
+    Ok(true)
 }
 
-/// Exact powers of ten representable in f64 (10²² is the last).
 const POW10: [f64; 23] = [
     1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
     1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
@@ -248,10 +355,23 @@ pub fn parse_f64(s: &[u8]) -> Option<f64> {
 }
 
 fn fast_f64(s: &[u8]) -> Option<f64> {
-    let (neg, mut i) = match s.first()? {
-        b'-' => (true, 1),
-        b'+' => (false, 1),
-        _ => (false, 0),
+    fast_prefix(s, 0).and_then(|(v, end)| (end == s.len()).then_some(v))
+}
+
+/// The number that starts at `s[i]`, by the fast path of [`parse_f64`], and where it
+/// ends; `None` when the digits there need the standard parser (or are no number).
+#[inline]
+fn fast_prefix(s: &[u8], mut i: usize) -> Option<(f64, usize)> {
+    let neg = match s.get(i)? {
+        b'-' => {
+            i += 1;
+            true
+        }
+        b'+' => {
+            i += 1;
+            false
+        }
+        _ => false,
     };
     let (mut m, mut sig) = (0u64, 0u32);
     let int = digits(s, &mut i, &mut m, &mut sig);
@@ -294,9 +414,6 @@ fn fast_f64(s: &[u8]) -> Option<f64> {
         }
         exp += if eneg { -e } else { e };
     }
-    if i != s.len() {
-        return None;
-    }
     let v = if m == 0 {
         0.0
     } else if (0..=22).contains(&exp) {
@@ -306,7 +423,7 @@ fn fast_f64(s: &[u8]) -> Option<f64> {
     } else {
         return None;
     };
-    Some(if neg { -v } else { v })
+    Some((if neg { -v } else { v }, i))
 }
 
 /// Reads decimal digits at `s[*i..]` into `m` (wrapping: only used when `sig` ≤ 15),
@@ -379,5 +496,76 @@ mod tests {
                 assert_eq!(p.last(), Some(&b'\n'));
             }
         }
+    }
+
+    /// A naive reference: every line split and parsed by the standard library.
+    fn reference(text: &str) -> (Vec<Vec<f64>>, Vec<usize>) {
+        let mut cols: Vec<Vec<f64>> = Vec::new();
+        let mut lines = Vec::new();
+        let mut header = true;
+        for (i, l) in text.split('\n').enumerate() {
+            let l = l.trim();
+            if l.is_empty() || l.starts_with('#') {
+                continue;
+            }
+            if header {
+                cols = vec![Vec::new(); l.split(',').count()];
+                header = false;
+                continue;
+            }
+            for (c, cell) in cols.iter_mut().zip(l.split(',')) {
+                c.push(cell.trim().parse().unwrap());
+            }
+            lines.push(i + 1);
+        }
+        (cols, lines)
+    }
+
+    #[test]
+    fn the_parallel_table_equals_a_line_by_line_parse() {
+        // Over 1 MB, so eight chunks; comment and blank lines, CRLF, spaces, signs,
+        // exponents and a number for the standard parser scattered through it, so that
+        // chunks close up their row ranges and lines take both paths.
+        let mut text = String::from("# log\nt, u ,y\n");
+        let mut x: u64 = 7;
+        for k in 0..60_000u64 {
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let v = (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+            match k % 97 {
+                0 => text.push('\n'),
+                1 => text.push_str("# note\n"),
+                2 => text.push_str(&format!("{k}, {v:e} ,-{}\r\n", v.abs())),
+                3 => text.push_str(&format!("{k},+{},12345678901234567890\n", v.abs())),
+                _ => text.push_str(&format!("{k},{v},{}\n", v * 3.0)),
+            }
+        }
+        text.push_str("60000,1,2");
+        assert!(text.len() > PARALLEL_BYTES);
+        let t = CsvTable::parse(&text).unwrap();
+        let (cols, lines) = reference(&text);
+        assert_eq!(t.rows(), lines.len());
+        for (j, c) in cols.iter().enumerate() {
+            let got: Vec<u64> = t.column(j).iter().map(|v| v.to_bits()).collect();
+            let want: Vec<u64> = c.iter().map(|v| v.to_bits()).collect();
+            assert!(got == want, "column {j}");
+        }
+        assert!((0..t.rows()).all(|r| t.line_of(r) == lines[r]));
+        assert_eq!(t.names(), ["t", "u", "y"]);
+    }
+
+    #[test]
+    fn errors_in_a_parallel_chunk_name_their_line() {
+        let mut text = String::from("a,b\n");
+        for k in 0..200_000 {
+            text.push_str(&format!("{k},{k}.5\n"));
+        }
+        text.push_str("1,x\n");
+        let e = CsvTable::parse(&text).unwrap_err();
+        assert!(
+            matches!(e, CsvError::NotNumber { line: 200_002, .. }),
+            "{e:?}"
+        );
     }
 }
