@@ -669,6 +669,16 @@ pub enum DesignError {
         /// The output delays.
         output: Vec<f64>,
     },
+    /// A design parameter outside its range (a tuning rule's dead time L ≤ 0, ...).
+    #[error("{name} = {value}: needs {need}")]
+    Parameter {
+        /// The parameter, as the files name it.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+        /// What it must be.
+        need: &'static str,
+    },
     /// An error of the Riccati equation (or its data) underneath.
     #[error(transparent)]
     Riccati(#[from] RiccatiError),

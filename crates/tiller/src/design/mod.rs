@@ -1,16 +1,19 @@
 //! Optimal design on top of [`crate::riccati`]: LQ regulators, Kalman filters, the
 //! velocity-form LQG of the helicopter case study, DLQT-I tracking of the USV case study
-//! and MATLAB's LQI. Each design hands its gains to a tiller-core runtime.
+//! and MATLAB's LQI, each handing its gains to a tiller-core runtime; and the classical
+//! PID tuning rules of the angular-bench case study ([`tune_fopdt`]).
 
 mod kalman;
 mod lq;
 mod lqg;
+mod pid;
 mod runtime;
 mod tracking;
 
 pub use kalman::{Kalman, dlqe, lqe};
 pub use lq::{Lq, dlqr, dlqr_with, lqr, lqr_sys, lqr_with};
 pub use lqg::{LqgDesign, lqg_velocity};
+pub use pid::{PidGains, Rule, RuleTuning, tune_fopdt, ziegler_nichols_closed};
 pub use runtime::Runtime;
 pub use tracking::{Dlqti, Lqi, dlqt_i, lqi};
 

@@ -9,6 +9,7 @@ mod engine;
 mod ident;
 mod methods;
 mod nonlinear;
+mod pid;
 mod profiles;
 mod properties;
 mod riccati_hard;

@@ -1,0 +1,234 @@
+//! PID tuning rules: the angular-bench thesis's Tables 9, 11 (Ziegler–Nichols) and 13, 14
+//! (Cohen–Coon, its Table 3 variant), the classic Cohen–Coon table, SIMC and AMIGO, and the
+//! discrete velocity-form coefficients of eq. (2.47).
+
+use tiller::DesignError;
+use tiller::design::{PidGains, Rule, tune_fopdt, ziegler_nichols_closed};
+use tiller::plants::Fopdt;
+
+/// The bench's FOPDT (Table 8) with L = 0.3 T and L = 0.4 T (Table 10).
+fn bench(l: f64) -> Fopdt {
+    Fopdt::new(0.6365, 3.7412, l).unwrap()
+}
+
+/// (Kc, Ti, Td) of a row, NaN where absent.
+fn flat(g: Option<PidGains>) -> [f64; 3] {
+    let g = g.expect("the rule has this row");
+    [g.kc, g.ti.unwrap_or(f64::NAN), g.td.unwrap_or(f64::NAN)]
+}
+
+fn close(got: [f64; 3], want: [f64; 3], tol: f64, what: &str) {
+    for (i, (g, w)) in got.iter().zip(&want).enumerate() {
+        if w.is_nan() {
+            assert!(g.is_nan(), "{what}[{i}]: {g}, the table has none");
+        } else {
+            assert!((g - w).abs() <= tol, "{what}[{i}]: {g} vs the table's {w}");
+        }
+    }
+}
+
+const NONE: f64 = f64::NAN;
+
+#[test]
+fn bench_tables_9_11_13_14_to_5e_4() {
+    // The printed tables, to their four decimals; ≤ 5e-4 (the case notes: ≤ 4e-4 here).
+    let cases = [
+        (
+            Rule::ZieglerNichols,
+            1.1224,
+            [
+                [5.2369, NONE, NONE],
+                [4.7132, 3.7413, NONE],
+                [6.2843, 2.2448, 0.5612],
+            ],
+        ),
+        (
+            Rule::ZieglerNichols,
+            1.4965,
+            [
+                [3.9278, NONE, NONE],
+                [3.5350, 4.9883, NONE],
+                [4.7133, 2.9930, 0.7482],
+            ],
+        ),
+        (
+            Rule::CohenCoonThesis,
+            1.1224,
+            [
+                [5.9438, NONE, NONE],
+                [4.8435, 0.7159, NONE],
+                [7.4628, 2.5838, 0.3938],
+            ],
+        ),
+        (
+            Rule::CohenCoonThesis,
+            1.4965,
+            [
+                [4.5955, NONE, NONE],
+                [3.6654, 0.9249, NONE],
+                [5.6953, 3.3281, 0.5160],
+            ],
+        ),
+    ];
+    for (rule, l, want) in cases {
+        let t = tune_fopdt(rule, &bench(l)).unwrap();
+        let what = format!("{} L = {l}", rule.name());
+        close(flat(t.p), want[0], 5e-4, &format!("{what} P"));
+        close(flat(t.pi), want[1], 5e-4, &format!("{what} PI"));
+        close(flat(t.pid), want[2], 5e-4, &format!("{what} PID"));
+        assert!(t.warnings.is_empty(), "{:?}", t.warnings);
+    }
+}
+
+#[test]
+fn classic_cohen_coon_differs_from_the_thesis_only_where_the_tables_do() {
+    // Hand-evaluated classic table at r = 0.3 (K = 1, T = 1, L = 0.3): T/(KL) = 10/3.
+    let t = tune_fopdt(Rule::CohenCoon, &Fopdt::new(1.0, 1.0, 0.3).unwrap()).unwrap();
+    let a = 10.0 / 3.0;
+    close(flat(t.p), [a * 1.1, NONE, NONE], 1e-12, "cc P");
+    close(
+        flat(t.pi),
+        [a * 0.925, 0.3 * 30.9 / 15.0, NONE],
+        1e-12,
+        "cc PI",
+    );
+    close(
+        flat(t.pid),
+        [a * (4.0 / 3.0 + 0.075), 0.3 * 33.8 / 15.4, 1.2 / 11.6],
+        1e-12,
+        "cc PID",
+    );
+    // The thesis's PI Ti is a different formula: 0.3 · 0.9249/1.45 = 0.19136 vs 0.618.
+    let th = tune_fopdt(Rule::CohenCoonThesis, &Fopdt::new(1.0, 1.0, 0.3).unwrap()).unwrap();
+    assert!((th.pi.unwrap().ti.unwrap() - 0.3 * 0.9249 / 1.45).abs() < 1e-12);
+}
+
+#[test]
+fn simc_and_amigo() {
+    // K = 2, T = 5, L = 1. SIMC (τc = L): Kc = T/(K·2L) = 1.25, Ti = min(5, 8) = 5.
+    let g = Fopdt::new(2.0, 5.0, 1.0).unwrap();
+    let s = tune_fopdt(Rule::Simc, &g).unwrap();
+    assert!(s.p.is_none() && s.pid.is_none());
+    close(flat(s.pi), [1.25, 5.0, NONE], 1e-12, "simc PI");
+    // A lag-dominant plant: SIMC's Ti = 4(τc + L) = 8 < T = 20.
+    let lag = tune_fopdt(Rule::Simc, &Fopdt::new(1.0, 20.0, 1.0).unwrap()).unwrap();
+    assert_eq!(lag.pi.unwrap().ti, Some(8.0));
+    // AMIGO, hand-evaluated: PI Kc = 0.075 + (0.35 − 5/36)·2.5, Ti = 0.35 + 325/92;
+    // PID Kc = (0.2 + 2.25)/2, Ti = 4.4/1.5, Td = 2.5/5.3.
+    let am = tune_fopdt(Rule::Amigo, &g).unwrap();
+    close(
+        flat(am.pi),
+        [0.075 + (0.35 - 5.0 / 36.0) * 2.5, 0.35 + 325.0 / 92.0, NONE],
+        1e-12,
+        "amigo PI",
+    );
+    close(
+        flat(am.pid),
+        [1.225, 4.4 / 1.5, 2.5 / 5.3],
+        1e-12,
+        "amigo PID",
+    );
+}
+
+#[test]
+fn closed_loop_ziegler_nichols_and_rule_names() {
+    let t = ziegler_nichols_closed(10.0, 1.2).unwrap();
+    close(flat(t.p), [5.0, NONE, NONE], 1e-12, "P");
+    close(flat(t.pi), [4.5, 1.0, NONE], 1e-12, "PI");
+    close(flat(t.pid), [6.0, 0.6, 0.15], 1e-12, "PID");
+    for r in Rule::ALL {
+        assert_eq!(Rule::parse(r.name()), Some(r));
+    }
+    assert_eq!(Rule::parse("ziegler-nichols"), Some(Rule::ZieglerNichols));
+    assert_eq!(Rule::parse("cohen-coon"), Some(Rule::CohenCoon));
+    assert_eq!(Rule::parse("zn-open"), None);
+}
+
+#[test]
+fn bad_parameters_and_range_warnings() {
+    let e = tune_fopdt(Rule::ZieglerNichols, &Fopdt::new(1.0, 1.0, 0.0).unwrap()).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            DesignError::Parameter {
+                name: "fopdt.l",
+                ..
+            }
+        ),
+        "{e}"
+    );
+    assert!(e.to_string().contains("L > 0"), "{e}");
+    let e = tune_fopdt(Rule::Amigo, &Fopdt::new(0.0, 1.0, 0.5).unwrap()).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            DesignError::Parameter {
+                name: "fopdt.k",
+                ..
+            }
+        ),
+        "{e}"
+    );
+    for (ku, pu) in [(0.0, 1.0), (1.0, f64::NAN), (-1.0, 1.0)] {
+        assert!(ziegler_nichols_closed(ku, pu).is_err());
+    }
+    // Cohen–Coon outside 0.1 <= L/T <= 1 tunes, and says so with the range.
+    let t = tune_fopdt(Rule::CohenCoon, &Fopdt::new(1.0, 1.0, 2.0).unwrap()).unwrap();
+    assert!(t.warnings[0].contains("0.1 <= L/T <= 1") && t.warnings[0].contains("2.0000"));
+    assert!(
+        tune_fopdt(Rule::ZieglerNichols, &Fopdt::new(1.0, 1.0, 2.0).unwrap())
+            .unwrap()
+            .warnings
+            .is_empty()
+    );
+}
+
+#[test]
+fn bench_discrete_q_and_the_continuous_limit() {
+    // Eq. (2.47) at Ts = 0.01 for the ZN PID of Table 9.
+    let pid = tune_fopdt(Rule::ZieglerNichols, &bench(1.1224))
+        .unwrap()
+        .pid
+        .unwrap();
+    let q = pid.q(0.01).unwrap();
+    let (kc, ti, td) = (pid.kc, pid.ti.unwrap(), pid.td.unwrap());
+    let want = [
+        kc * (1.0 + 0.01 / (2.0 * ti) + td / 0.01),
+        -kc * (1.0 - 0.01 / (2.0 * ti) + 2.0 * td / 0.01),
+        kc * td / 0.01,
+    ];
+    for (g, w) in q.iter().zip(&want) {
+        assert!((g - w).abs() <= 1e-12 * w.abs(), "{g} vs {w}");
+    }
+    // Always three entries: P and PI have q2 = 0 (and P has q0 + q1 = 0).
+    let t = tune_fopdt(Rule::ZieglerNichols, &bench(1.1224)).unwrap();
+    let qp = t.p.unwrap().q(0.01).unwrap();
+    assert_eq!((qp[0] + qp[1], qp[2]), (0.0, 0.0));
+    assert_eq!(t.pi.unwrap().q(0.01).unwrap()[2], 0.0);
+    assert!(pid.q(0.0).is_err() && pid.q(f64::NAN).is_err());
+    // As Ts → 0 the velocity form's unit-step response tends to the continuous PID's:
+    // Kc (1 + t/Ti) after t = 0, plus the derivative's impulse of area Kc Td at t = 0.
+    let mut last = (f64::INFINITY, f64::INFINITY);
+    for ts in [1e-2, 1e-3, 1e-4] {
+        let q = pid.q(ts).unwrap();
+        let steps = (1.0 / ts).round() as usize;
+        let (mut u, mut e1, mut e2) = (0.0, 0.0, 0.0);
+        let mut u0 = 0.0;
+        let mut worst: f64 = 0.0;
+        for k in 0..=steps {
+            u += q[0] + q[1] * e1 + q[2] * e2;
+            (e2, e1) = (e1, 1.0);
+            if k == 0 {
+                u0 = u;
+            } else {
+                let t = k as f64 * ts;
+                worst = worst.max((u - kc * (1.0 + t / ti)).abs());
+            }
+        }
+        let area = (u0 - kc) * ts;
+        assert!(worst <= kc * ts / ti * 1.0000001, "Ts = {ts}: {worst}");
+        assert!((area - kc * td).abs() <= 1.1 * kc * ts, "Ts = {ts}: {area}");
+        assert!(worst < last.0 && (area - kc * td).abs() < last.1);
+        last = (worst, (area - kc * td).abs());
+    }
+}
