@@ -5,7 +5,8 @@ use super::data::IdData;
 use super::lsq;
 use crate::error::IdentError;
 use crate::lti::{Domain, StateSpace, TfMatrix, ss2tf};
-use faer::Mat;
+use faer::reborrow::ReborrowMut as _;
+use faer::{Mat, MatMut};
 use rayon::prelude::*;
 
 /// The orders of an ARX model: `na` poles (lags of every output), `nb` coefficients of
@@ -119,7 +120,7 @@ pub(crate) fn check_excitation(data: &IdData, o: &ArxOrders) -> Result<(), Ident
     let n = data.len();
     if o.nb > 0 {
         for (m, u) in data.inputs().iter().enumerate() {
-            let r = lsq::streamed_r(o.nb - 1..n, o.nb, |k0, k1, blk| {
+            let r = lsq::streamed_r(o.nb - 1..n, o.nb, |k0, k1, mut blk| {
                 for i in 0..o.nb {
                     for k in k0..k1 {
                         blk[(k - k0, i)] = u[k - i];
@@ -145,12 +146,12 @@ pub(crate) fn fill_regression(
     data: &IdData,
     k0: usize,
     k1: usize,
-    blk: &mut Mat<f64>,
+    mut blk: MatMut<'_, f64>,
 ) {
     let mut c = 0;
     for yl in data.outputs() {
         for i in 1..=o.na {
-            let col = blk.as_mut().col_mut(c).try_as_col_major_mut().unwrap();
+            let col = blk.rb_mut().col_mut(c).try_as_col_major_mut().unwrap();
             for (d, s) in col.as_slice_mut().iter_mut().zip(&yl[k0 - i..k1 - i]) {
                 *d = -s;
             }
@@ -159,14 +160,14 @@ pub(crate) fn fill_regression(
     }
     for um in data.inputs() {
         for i in 0..o.nb {
-            let col = blk.as_mut().col_mut(c).try_as_col_major_mut().unwrap();
+            let col = blk.rb_mut().col_mut(c).try_as_col_major_mut().unwrap();
             col.as_slice_mut()
                 .copy_from_slice(&um[k0 - o.nk - i..k1 - o.nk - i]);
             c += 1;
         }
     }
     for yj in data.outputs() {
-        let col = blk.as_mut().col_mut(c).try_as_col_major_mut().unwrap();
+        let col = blk.rb_mut().col_mut(c).try_as_col_major_mut().unwrap();
         col.as_slice_mut().copy_from_slice(&yj[k0..k1]);
         c += 1;
     }
@@ -459,42 +460,100 @@ impl Arx {
     /// One-step-ahead prediction ŷ(k|k−1) = φ(k)ᵀθ from the measured past; the first
     /// `lag` samples are the measured ones.
     pub fn predict(&self, data: &IdData) -> Result<Vec<Vec<f64>>, IdentError> {
+        self.per_sample(data, false, |_, _, v| v)
+    }
+
+    /// The one-step prediction errors ε(k) = y(k) − φ(k)ᵀθ for k ≥ `lag` (one vector per
+    /// output, N − lag long): what the residual tests read, without a copy of the outputs.
+    pub fn residuals(&self, data: &IdData) -> Result<Vec<Vec<f64>>, IdentError> {
+        self.per_sample(data, true, |j, k, v| data.y(j)[k] - v)
+    }
+
+    /// `f(j, k, φ(k)ᵀθ_j)` for every output j and sample k ≥ lag, in parallel blocks (each
+    /// reads only measured data); below the lag the measured output, or nothing when
+    /// `from_lag` (the vectors then start at sample lag).
+    fn per_sample<F>(
+        &self,
+        data: &IdData,
+        from_lag: bool,
+        f: F,
+    ) -> Result<Vec<Vec<f64>>, IdentError>
+    where
+        F: Fn(usize, usize, f64) -> f64 + Sync,
+    {
         self.check_data(data)?;
         let o = self.orders;
-        let mut out: Vec<Vec<f64>> = data.outputs().to_vec();
-        let (p, lag) = (o.params(self.ny, self.nu), o.lag());
-        // Each prediction reads only measured data: blocks of samples in parallel.
+        let (p, lag, n) = (o.params(self.ny, self.nu), o.lag(), data.len());
+        let (head, skip) = if from_lag {
+            (0, lag.min(n))
+        } else {
+            (lag.min(n), 0)
+        };
         const BLOCK: usize = 1 << 14;
-        for (o_j, th) in out.iter_mut().zip(&self.theta) {
+        let mut out: Vec<Vec<f64>> = Vec::with_capacity(self.ny);
+        for (j, th) in self.theta.iter().enumerate() {
+            let mut o_j = vec![0.0; n - skip];
+            o_j[..head].copy_from_slice(&data.y(j)[..head]);
             o_j.par_chunks_mut(BLOCK)
                 .enumerate()
                 .for_each(|(c, chunk)| {
                     let mut phi = vec![0.0; p];
-                    let k0 = c * BLOCK;
+                    let k0 = c * BLOCK + skip;
                     for (k, v) in (k0..).zip(chunk.iter_mut()).skip(lag.saturating_sub(k0)) {
                         arx_regressor(&o, data.outputs(), data.inputs(), k, &mut phi);
-                        *v = dot(&phi, th);
+                        *v = f(j, k, dot(&phi, th));
                     }
                 });
+            out.push(o_j);
         }
         Ok(out)
     }
 
     /// Free-run simulation from the measured inputs, started from the measured first
     /// `lag` outputs (MATLAB's `compare` with those as initial conditions).
+    ///
+    /// The input part Σ b u of each sample does not depend on the simulated outputs, so it
+    /// is computed first, in parallel; the sequential recursion then only adds the
+    /// −Σ a y terms, the most recent output last, which keeps its critical path to one
+    /// multiply and one add per sample.
     pub fn simulate(&self, data: &IdData) -> Result<Vec<Vec<f64>>, IdentError> {
         self.check_data(data)?;
         let o = self.orders;
-        let mut sim: Vec<Vec<f64>> = data.outputs().to_vec();
-        let mut phi = vec![0.0; o.params(self.ny, self.nu)];
-        for k in o.lag()..data.len() {
-            arx_regressor(&o, &sim, data.inputs(), k, &mut phi);
-            for (j, th) in self.theta.iter().enumerate() {
-                let v = dot(&phi, th);
-                if !v.is_finite() {
+        let (n, lag, ny, na, nb) = (data.len(), o.lag(), self.ny, o.na, o.nb);
+        const BLOCK: usize = 1 << 14;
+        let mut sim: Vec<Vec<f64>> = Vec::with_capacity(ny);
+        for (j, th) in self.theta.iter().enumerate() {
+            let b = &th[ny * na..];
+            let mut x = vec![0.0; n];
+            x.par_chunks_mut(BLOCK).enumerate().for_each(|(c, chunk)| {
+                let k0 = c * BLOCK;
+                for (k, v) in (k0..).zip(chunk.iter_mut()).skip(lag.saturating_sub(k0)) {
+                    let mut acc = 0.0;
+                    for (um, bm) in data.inputs().iter().zip(b.chunks_exact(nb.max(1))) {
+                        for (i, bi) in bm.iter().enumerate() {
+                            acc += bi * um[k - o.nk - i];
+                        }
+                    }
+                    *v = acc;
+                }
+            });
+            let head = lag.min(n);
+            x[..head].copy_from_slice(&data.y(j)[..head]);
+            sim.push(x);
+        }
+        for k in lag..n {
+            for j in 0..ny {
+                let a = &self.theta[j][..ny * na];
+                let mut acc = sim[j][k];
+                for (l, al) in a.chunks_exact(na.max(1)).enumerate().rev() {
+                    for i in (1..=na).rev() {
+                        acc -= al[i - 1] * sim[l][k - i];
+                    }
+                }
+                if !acc.is_finite() {
                     return Err(IdentError::Diverged { sample: k });
                 }
-                sim[j][k] = v;
+                sim[j][k] = acc;
             }
         }
         Ok(sim)

@@ -7,7 +7,9 @@
 //! With R = [[R11, R12], [0, R22]] (R11 p×p), the solution is Θ = R11⁻¹ R12 and the
 //! residual sum of squares of right-hand side j is the squared norm of column j of R22.
 
-use faer::{Mat, MatRef};
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::qr::no_pivoting::factor;
+use faer::{Mat, MatMut, MatRef, Par};
 use rayon::prelude::*;
 
 /// Rows per block: big enough for faer's QR to run at full speed, small enough to stay in
@@ -37,22 +39,70 @@ pub(crate) fn r_factor(m: MatRef<'_, f64>) -> Mat<f64> {
 /// factors are combined in block order, so the result does not depend on the threads.
 pub(crate) fn streamed_r<F>(rows: std::ops::Range<usize>, cols: usize, fill: F) -> Mat<f64>
 where
-    F: Fn(usize, usize, &mut Mat<f64>) + Sync,
+    F: Fn(usize, usize, MatMut<'_, f64>) + Sync,
 {
     let starts: Vec<usize> = rows.clone().step_by(BLOCK_ROWS).collect();
+    // One block buffer and QR workspace per worker, reused: a fresh 16 384-row block per
+    // step cost more in page faults than its factorisation.
     let parts: Vec<Mat<f64>> = starts
         .par_iter()
-        .map(|&k0| {
-            let k1 = (k0 + BLOCK_ROWS).min(rows.end);
-            let mut blk = Mat::zeros(k1 - k0, cols);
-            fill(k0, k1, &mut blk);
-            r_factor(blk.as_ref())
-        })
+        .map_init(
+            || BlockQr::new(BLOCK_ROWS.min(rows.len()), cols),
+            |w, &k0| {
+                let k1 = (k0 + BLOCK_ROWS).min(rows.end);
+                fill(k0, k1, w.a.as_mut().subrows_mut(0, k1 - k0));
+                w.r_factor(k1 - k0)
+            },
+        )
         .collect();
     stack_r(&parts, cols)
 }
 
-/// The R factor of the stacked factors `parts`.
+/// A block buffer with the workspace of faer's in-place Householder QR.
+struct BlockQr {
+    a: Mat<f64>,
+    h: Mat<f64>,
+    mem: MemBuffer,
+}
+
+impl BlockQr {
+    fn new(rows: usize, cols: usize) -> BlockQr {
+        let bs = factor::recommended_block_size::<f64>(rows, cols);
+        let req = factor::qr_in_place_scratch::<f64>(rows, cols, bs, Par::Seq, Default::default());
+        BlockQr {
+            a: Mat::zeros(rows, cols),
+            h: Mat::zeros(bs, rows.min(cols)),
+            mem: MemBuffer::new(req),
+        }
+    }
+
+    /// The R factor of the first `rows` rows of the buffer (which it overwrites).
+    fn r_factor(&mut self, rows: usize) -> Mat<f64> {
+        let q = self.a.ncols();
+        let mut out = Mat::zeros(q, q);
+        if rows == 0 {
+            return out;
+        }
+        let k = rows.min(q);
+        let bs = factor::recommended_block_size::<f64>(rows, q).min(self.h.nrows());
+        let a = self.a.as_mut().subrows_mut(0, rows);
+        let h = self.h.as_mut().submatrix_mut(0, 0, bs.max(1), k);
+        factor::qr_in_place(
+            a,
+            h,
+            Par::Seq,
+            MemStack::new(&mut self.mem),
+            Default::default(),
+        );
+        for j in 0..q {
+            for i in 0..k.min(j + 1) {
+                out[(i, j)] = self.a[(i, j)];
+            }
+        }
+        out
+    }
+}
+
 pub(crate) fn stack_r(parts: &[Mat<f64>], cols: usize) -> Mat<f64> {
     match parts.len() {
         0 => Mat::zeros(cols, cols),
@@ -135,7 +185,7 @@ mod tests {
             }
         }
         let a = r_factor(full.as_ref());
-        let b = streamed_r(0..n, 3, |k0, k1, blk| {
+        let b = streamed_r(0..n, 3, |k0, k1, mut blk| {
             for k in k0..k1 {
                 for j in 0..3 {
                     blk[(k - k0, j)] = f(k, j);

@@ -137,26 +137,24 @@ pub fn residual_test(
     data: &IdData,
     max_lag: usize,
 ) -> Result<ResidualTest, IdentError> {
-    let pred = model.predict(data)?;
+    let mut eps = model.residuals(data)?;
     let from = model.orders().lag();
-    let eps: Vec<Vec<f64>> = (0..data.ny())
-        .map(|j| {
-            data.y(j)[from..]
-                .iter()
-                .zip(&pred[j][from..])
-                .map(|(a, b)| a - b)
-                .collect()
-        })
-        .collect();
     let n = eps[0].len();
     let m = max_lag.min(n.saturating_sub(1));
     let bound = 2.576 / (n as f64).sqrt();
-    let centred = |v: &[f64]| {
-        let mean = v.iter().sum::<f64>() / v.len().max(1) as f64;
-        v.iter().map(|x| x - mean).collect::<Vec<_>>()
-    };
-    let eps: Vec<Vec<f64>> = eps.iter().map(|e| centred(e)).collect();
-    let us: Vec<Vec<f64>> = data.inputs().iter().map(|u| centred(&u[from..])).collect();
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+    for e in &mut eps {
+        let m = mean(e);
+        e.iter_mut().for_each(|x| *x -= m);
+    }
+    let us: Vec<Vec<f64>> = data
+        .inputs()
+        .iter()
+        .map(|u| {
+            let m = mean(&u[from..]);
+            u[from..].iter().map(|x| x - m).collect()
+        })
+        .collect();
     let nf = n as f64;
     let autocorrelation: Vec<Vec<f64>> = eps
         .iter()
@@ -215,7 +213,7 @@ pub fn residual_test(
 }
 
 /// Σ_k a(k + τ) b(k) for τ = 0…m (k from 0 while k + τ < N). All lags are summed block
-/// by block, so each block of a and b is read from cache m + 1 times and from memory once
+/// by block, so each block of a and b is read from cache and from memory once
 /// (lag by lag, 76 passes over two 8 MB signals were bound by memory bandwidth); blocks run
 /// in parallel and their sums are added in block order, so the result does not depend on
 /// the number of threads.
@@ -227,16 +225,39 @@ pub(crate) fn lagged_dots(a: &[f64], b: &[f64], m: usize) -> Vec<f64> {
         .map(|blk| {
             let k0 = blk * BLOCK;
             let k1 = (k0 + BLOCK).min(n);
-            (0..=m)
-                .map(|t| {
-                    let hi = k1.min(n.saturating_sub(t));
-                    if k0 < hi {
-                        dot(&a[k0 + t..hi + t], &b[k0..hi])
-                    } else {
-                        0.0
+            let mut r = vec![0.0; m + 1];
+            // Eight lags at a time: each b(k) meets the eight a(k + τ) next to each other,
+            // one load of a per product instead of two.
+            for t0 in (0..=m).step_by(8) {
+                let g = (m + 1 - t0).min(8);
+                let mut acc = [0.0; 8];
+                let full = k1.min(n.saturating_sub(t0 + 7)).max(k0);
+                if g == 8 {
+                    for k in k0..full {
+                        let bk = b[k];
+                        if let Ok(w) = <&[f64; 8]>::try_from(&a[k + t0..k + t0 + 8]) {
+                            for i in 0..8 {
+                                acc[i] += w[i] * bk;
+                            }
+                        }
                     }
-                })
-                .collect()
+                } else {
+                    for k in k0..full {
+                        for i in 0..g {
+                            acc[i] += a[k + t0 + i] * b[k];
+                        }
+                    }
+                }
+                for k in full..k1 {
+                    for i in 0..g {
+                        if k + t0 + i < n {
+                            acc[i] += a[k + t0 + i] * b[k];
+                        }
+                    }
+                }
+                r[t0..t0 + g].copy_from_slice(&acc[..g]);
+            }
+            r
         })
         .collect();
     let mut out = vec![0.0; m + 1];

@@ -414,12 +414,15 @@ fn fast_prefix(s: &[u8], mut i: usize) -> Option<(f64, usize)> {
         }
         exp += if eneg { -e } else { e };
     }
+    // m < 10¹⁵ (at most 15 significant digits): exact through i64, whose conversion is
+    // one instruction where u64's is a branchy sequence.
+    let mf = m as i64 as f64;
     let v = if m == 0 {
         0.0
     } else if (0..=22).contains(&exp) {
-        m as f64 * POW10[exp as usize]
+        mf * POW10[exp as usize]
     } else if (-22..0).contains(&exp) {
-        m as f64 / POW10[(-exp) as usize]
+        mf / POW10[(-exp) as usize]
     } else {
         return None;
     };
