@@ -360,7 +360,7 @@ fn fast_f64(s: &[u8]) -> Option<f64> {
 
 /// The number that starts at `s[i]`, by the fast path of [`parse_f64`], and where it
 /// ends; `None` when the digits there need the standard parser (or are no number).
-#[inline]
+#[inline(always)]
 fn fast_prefix(s: &[u8], mut i: usize) -> Option<(f64, usize)> {
     let neg = match s.get(i)? {
         b'-' => {
@@ -373,18 +373,31 @@ fn fast_prefix(s: &[u8], mut i: usize) -> Option<(f64, usize)> {
         }
         _ => false,
     };
-    let (mut m, mut sig) = (0u64, 0u32);
-    let int = digits(s, &mut i, &mut m, &mut sig);
+    let first = i;
+    let mut m = 0u64;
+    let int = digits(s, &mut i, &mut m);
     let mut exp: i32 = 0;
     let mut frac = 0;
     if s.get(i) == Some(&b'.') {
         i += 1;
-        frac = digits(s, &mut i, &mut m, &mut sig);
+        frac = digits(s, &mut i, &mut m);
         exp -= frac as i32;
     }
     let digits = int + frac;
-    if digits == 0 || sig > 15 {
+    if digits == 0 {
         return None;
+    }
+    // Up to 15 digits are at most 15 significant ones; beyond, leading zeros do not count
+    // (m ignores them too: it only wraps past 19 significant digits).
+    if digits > 15 {
+        let zeros = s[first..i]
+            .iter()
+            .take_while(|&&c| c == b'0' || c == b'.')
+            .filter(|&&c| c == b'0')
+            .count();
+        if digits - zeros > 15 {
+            return None;
+        }
     }
     if let Some(&(b'e' | b'E')) = s.get(i) {
         i += 1;
@@ -429,18 +442,17 @@ fn fast_prefix(s: &[u8], mut i: usize) -> Option<(f64, usize)> {
     Some((if neg { -v } else { v }, i))
 }
 
-/// Reads decimal digits at `s[*i..]` into `m` (wrapping: only used when `sig` ≤ 15),
-/// counting significant digits in `sig`; returns how many digits it read.
-fn digits(s: &[u8], i: &mut usize, m: &mut u64, sig: &mut u32) -> usize {
+/// Reads decimal digits at `s[*i..]` into `m` (wrapping: only used with at most 15
+/// significant digits); returns how many digits it read.
+#[inline(always)]
+fn digits(s: &[u8], i: &mut usize, m: &mut u64) -> usize {
     let start = *i;
     while let Some(&c) = s.get(*i) {
-        if !c.is_ascii_digit() {
+        let d = c.wrapping_sub(b'0');
+        if d > 9 {
             break;
         }
-        if *m != 0 || c != b'0' {
-            *sig += 1;
-        }
-        *m = m.wrapping_mul(10).wrapping_add((c - b'0') as u64);
+        *m = m.wrapping_mul(10).wrapping_add(d as u64);
         *i += 1;
     }
     *i - start
@@ -469,6 +481,10 @@ mod tests {
             ".5",
             "-.5e1",
             "99999999999999.9",
+            "0.0000000000000000123",
+            "000000000000000001.5",
+            "0.1234567890123456",
+            "1234567890.123456789",
         ] {
             let want: f64 = s.parse().unwrap();
             assert_eq!(
