@@ -67,4 +67,26 @@ fn main() {
             r.timing.reps
         );
     }
+    for (what, r) in [
+        ("arx ARX(4, 4, 1)", tiller::bench::bench_arx(2.0)),
+        ("rls ARX(5, 5, 1)", tiller::bench::bench_rls(2.0)),
+    ] {
+        println!(
+            "{what}: {} samples, {} parameters: median {:.2} ms, min {:.2} ms, {} reps",
+            r.samples,
+            r.params,
+            r.timing.median_s * 1e3,
+            r.timing.min_s * 1e3,
+            r.timing.reps
+        );
+    }
+    let g = tiller::bench::bench_pid_grid(2.0);
+    println!(
+        "pid_grid: {} points x {} samples: median {:.2} ms, min {:.2} ms, {} reps",
+        g.points,
+        g.samples,
+        g.timing.median_s * 1e3,
+        g.timing.min_s * 1e3,
+        g.timing.reps
+    );
 }

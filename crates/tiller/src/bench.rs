@@ -436,3 +436,55 @@ pub fn bench_rls(budget_s: f64) -> IdentRow {
         timing,
     }
 }
+
+/// One row of the PID grid benchmark.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GridRow {
+    /// Grid points (closed-loop step responses).
+    pub points: usize,
+    /// Samples per response.
+    pub samples: usize,
+    /// Timing.
+    pub timing: Timing,
+}
+
+/// Times the angular bench's grid search: K (s + a)²/s on K = 1:0.2:3, a = 0.5:0.1:2
+/// (176 points), each a 30 s closed-loop unit step sampled every 0.01 s.
+pub fn bench_pid_grid(budget_s: f64) -> GridRow {
+    use crate::design::{Criterion, GridRange, LoopOptions, Specs, grid_k_a};
+    let g = crate::plants::Fopdt::new(0.6365, 3.7412, 0.85).expect("valid plant");
+    let specs = Specs {
+        max_overshoot: Some(30.0),
+        max_settling_time: Some(11.0),
+        ..Specs::default()
+    };
+    let o = LoopOptions {
+        ts: 0.01,
+        ..LoopOptions::default()
+    };
+    let k = GridRange {
+        from: 1.0,
+        to: 3.0,
+        step: 0.2,
+    };
+    let a = GridRange {
+        from: 0.5,
+        to: 2.0,
+        step: 0.1,
+    };
+    let mut points = 0;
+    let timing = time(
+        || {
+            let r = grid_k_a(&g, k, a, &specs, Criterion::Iae, &o).expect("the grid evaluates");
+            points = r.points;
+            std::hint::black_box(r);
+        },
+        budget_s,
+        1000,
+    );
+    GridRow {
+        points,
+        samples: 3001,
+        timing,
+    }
+}

@@ -7,7 +7,7 @@ use serde_json::{Map, Value, json};
 use std::fmt::Write;
 
 /// Workload names, in run order.
-pub const WORKLOADS: &[&str] = &["c2d", "dare", "sim", "nonlinear", "arx", "rls"];
+pub const WORKLOADS: &[&str] = &["c2d", "dare", "sim", "nonlinear", "arx", "rls", "pid_grid"];
 
 /// Runs every workload, or only `only`.
 pub fn run(only: Option<&str>, budget: f64) -> Result<Output, CliError> {
@@ -175,6 +175,31 @@ pub fn run(only: Option<&str>, budget: f64) -> Result<Output, CliError> {
         json.insert(
             name.into(),
             json!([{"samples": r.samples, "params": r.params, "median_s": out::num(r.timing.median_s), "min_s": out::num(r.timing.min_s), "reps": r.timing.reps}]),
+        );
+    }
+    if only.is_none_or(|o| o == "pid_grid") {
+        let r = tiller::bench::bench_pid_grid(budget);
+        let _ = writeln!(
+            t,
+            "pid_grid (K (s + a)^2/s on the angular bench, K = 1:0.2:3, a = 0.5:0.1:2, 30 s steps at 0.01 s)"
+        );
+        let _ = writeln!(
+            t,
+            "{:>9} {:>9} {:>14} {:>14} {:>7}",
+            "points", "samples", "median (ms)", "min (ms)", "reps"
+        );
+        let _ = writeln!(
+            t,
+            "{:>9} {:>9} {:>14.3} {:>14.3} {:>7}",
+            r.points,
+            r.samples,
+            r.timing.median_s * 1e3,
+            r.timing.min_s * 1e3,
+            r.timing.reps
+        );
+        json.insert(
+            "pid_grid".into(),
+            json!([{"points": r.points, "samples": r.samples, "median_s": out::num(r.timing.median_s), "min_s": out::num(r.timing.min_s), "reps": r.timing.reps}]),
         );
     }
     Ok(Output {

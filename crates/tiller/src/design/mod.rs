@@ -13,7 +13,11 @@ mod tracking;
 pub use kalman::{Kalman, dlqe, lqe};
 pub use lq::{Lq, dlqr, dlqr_with, lqr, lqr_sys, lqr_with};
 pub use lqg::{LqgDesign, lqg_velocity};
-pub use pid::{PidGains, Rule, RuleTuning, tune_fopdt, ziegler_nichols_closed};
+pub use pid::{
+    Criterion, GridPoint, GridRange, GridResult, LoopMetrics, LoopOptions, MAX_LOOP_SAMPLES,
+    PidGains, Rule, RuleTuning, Specs, grid_k_a, pid_step_metrics, tune_fopdt,
+    ziegler_nichols_closed,
+};
 pub use runtime::Runtime;
 pub use tracking::{Dlqti, Lqi, dlqt_i, lqi};
 

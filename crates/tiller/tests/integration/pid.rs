@@ -232,3 +232,121 @@ fn bench_discrete_q_and_the_continuous_limit() {
         last = (worst, (area - kc * td).abs());
     }
 }
+
+#[test]
+fn bench_closed_loops_tables_12_15_17() {
+    use tiller::design::{LoopOptions, pid_step_metrics};
+    let o = LoopOptions::default();
+    // Tables 12 and 15: the ZN and Cohen–Coon PIDs (L = 0.3 T, 0.4 T), ideal PID, Padé 1:
+    // overshoot to 0.2 percentage points and 2 % settling to 0.1 s.
+    let cases = [
+        (Rule::ZieglerNichols, 1.1224, 13.42, 6.7),
+        (Rule::ZieglerNichols, 1.4965, 8.25, 9.1),
+        (Rule::CohenCoonThesis, 1.1224, 18.84, 5.3),
+        (Rule::CohenCoonThesis, 1.4965, 13.27, 6.2),
+    ];
+    for (rule, l, os, ts) in cases {
+        let g = bench(l);
+        let pid = tune_fopdt(rule, &g).unwrap().pid.unwrap();
+        let m = pid_step_metrics(&g, &pid, &o).unwrap();
+        let st = m.settling_time.unwrap();
+        assert!(
+            (m.overshoot - os).abs() <= 0.2,
+            "{} L = {l}: {} %",
+            rule.name(),
+            m.overshoot
+        );
+        assert!((st - ts).abs() <= 0.1, "{} L = {l}: {st} s", rule.name());
+        assert!((m.final_value - 1.0).abs() < 1e-12);
+    }
+    // The biproper loop's feedthrough (the case notes: y(0+) = −1.5 for ZN, −1.0 for CC).
+    let g = bench(1.1224);
+    let zn = tune_fopdt(Rule::ZieglerNichols, &g).unwrap().pid.unwrap();
+    let y0 = pid_step_metrics(&g, &zn, &o).unwrap().y0_plus;
+    assert!((y0 + 1.5).abs() < 0.05, "{y0}");
+    // Table 17: the two optimisation controllers K (s + a)²/s with the 0.85 s delay. The
+    // table prints overshoot to 0.01 % and settling to 0.1 s; this loop gives 25.7527 %,
+    // 10.661 s and 20.9552 %, 7.708 s, within 0.013 pp and 0.04 s of the printed values
+    // (the sampling is exact: ts = 0.1 s moves them by under 0.01 pp and 1 ms).
+    let g = Fopdt::new(0.6365, 3.7412, 0.85).unwrap();
+    for (k, a, os, ts) in [(1.6, 1.3, 25.74, 10.7), (2.6, 1.2, 20.95, 7.7)] {
+        let m = pid_step_metrics(&g, &PidGains::from_k_a(k, a).unwrap(), &o).unwrap();
+        let st = m.settling_time.unwrap();
+        assert!(
+            (m.overshoot - os).abs() <= 0.015,
+            "K = {k}, a = {a}: {} %",
+            m.overshoot
+        );
+        assert!((st - ts).abs() <= 0.05, "K = {k}, a = {a}: {st} s");
+    }
+    // Errors name the parameter.
+    assert!(PidGains::from_k_a(1.0, 0.0).is_err());
+    let bad = LoopOptions { t_final: -1.0, ..o };
+    assert!(pid_step_metrics(&g, &zn, &bad).is_err());
+}
+
+#[test]
+fn bench_grid_contains_both_optimisation_controllers() {
+    use tiller::design::{Criterion, GridRange, LoopOptions, Specs, grid_k_a};
+    // The bench thesis's specs (overshoot <= 30 %, settling < 11 s) on K = 1:0.2:3,
+    // a = 0.5:0.1:2 (11 × 16 points), the plant with the 0.85 s delay.
+    let g = Fopdt::new(0.6365, 3.7412, 0.85).unwrap();
+    let specs = Specs {
+        max_overshoot: Some(30.0),
+        max_settling_time: Some(11.0),
+        ..Specs::default()
+    };
+    let k = GridRange {
+        from: 1.0,
+        to: 3.0,
+        step: 0.2,
+    };
+    let a = GridRange {
+        from: 0.5,
+        to: 2.0,
+        step: 0.1,
+    };
+    let r = grid_k_a(&g, k, a, &specs, Criterion::Iae, &LoopOptions::default()).unwrap();
+    assert_eq!(r.points, 176);
+    for (kk, aa) in [(1.6, 1.3), (2.6, 1.2)] {
+        assert!(
+            r.solutions
+                .iter()
+                .any(|p| (p.k - kk).abs() < 1e-9 && (p.a - aa).abs() < 1e-9),
+            "K = {kk}, a = {aa} is not among the {} solutions",
+            r.solutions.len()
+        );
+    }
+    // Every solution meets the specs; the best has the lowest IAE of them.
+    let best = r.best.unwrap();
+    for p in &r.solutions {
+        assert!(p.metrics.overshoot <= 30.0 && p.metrics.settling_time.unwrap() <= 11.0);
+        assert!(best.metrics.iae <= p.metrics.iae);
+    }
+    assert!(r.nearest.is_none());
+    // Impossible specs: no solution, and the nearest miss is reported.
+    let none = Specs {
+        max_overshoot: Some(0.5),
+        max_settling_time: Some(0.5),
+        ..Specs::default()
+    };
+    let r = grid_k_a(&g, k, a, &none, Criterion::Iae, &LoopOptions::default()).unwrap();
+    assert!(r.solutions.is_empty() && r.best.is_none() && r.nearest.is_some());
+    // Bad ranges name the axis.
+    let bad = GridRange {
+        from: 1.0,
+        to: 0.5,
+        step: 0.1,
+    };
+    let e = grid_k_a(&g, bad, a, &specs, Criterion::Iae, &LoopOptions::default()).unwrap_err();
+    assert!(
+        matches!(e, DesignError::Parameter { name: "grid.k", .. }),
+        "{e}"
+    );
+    let zero = GridRange {
+        from: 1.0,
+        to: 2.0,
+        step: 0.0,
+    };
+    assert!(grid_k_a(&g, k, zero, &specs, Criterion::Iae, &LoopOptions::default()).is_err());
+}
