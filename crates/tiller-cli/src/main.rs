@@ -116,6 +116,16 @@ enum Command {
         /// Experiment file with [expected].
         file: PathBuf,
     },
+    /// PID tuning of a [design] kind = "pid" file: a rule table (zn, cc, cc-thesis, simc,
+    /// amigo) on its [design] fopdt, or the grid search over K (s + a)^2/s, each controller
+    /// with its discrete q's and closed-loop step metrics.
+    Tune {
+        /// File with [design] kind = "pid" (and fopdt = { k, t, l }).
+        file: PathBuf,
+        /// The tuning method (overrides [design] tuning).
+        #[arg(long)]
+        method: Option<String>,
+    },
     /// A pseudo-random binary sequence (maximum-length shift register) to excite a plant:
     /// the CSV `k,u` on stdout, or to --csv.
     Prbs {
@@ -252,6 +262,7 @@ fn run(cli: &Cli) -> Result<Output, CliError> {
             cmd::simulate::run(file, csv.as_deref(), plot.as_deref(), progress)
         }
         Command::Check { file } => cmd::check::run(file),
+        Command::Tune { file, method } => cmd::tune::run_tune(file, method.as_deref()),
         Command::Prbs {
             order,
             amplitude,

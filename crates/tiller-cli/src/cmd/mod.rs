@@ -9,6 +9,7 @@ pub mod design;
 pub mod ident;
 pub mod riccati;
 pub mod simulate;
+pub mod tune;
 
 use serde_json::Value;
 

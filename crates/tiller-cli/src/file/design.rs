@@ -69,6 +69,12 @@ pub fn parse_design(
     let kind = t
         .string("kind")?
         .ok_or_else(|| t.err("kind", format!("missing (one of: {})", KINDS.join(", "))))?;
+    if kind == "pid" {
+        return Err(t.err(
+            "kind",
+            "\"pid\" is tuned by `tiller tune FILE` (tiller design runs the optimal designs)",
+        ));
+    }
     if sys.has_delay() {
         // Every kind is a state-space design: on the rational part alone it would not see
         // the delay.

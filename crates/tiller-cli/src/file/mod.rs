@@ -17,6 +17,7 @@ pub mod limits;
 mod lti;
 mod model;
 mod noise;
+pub mod pid;
 mod plants;
 pub mod scenario;
 pub mod simulation;

@@ -11,3 +11,4 @@ mod ident;
 mod open_loop;
 mod simulate;
 mod streaming;
+mod tune;

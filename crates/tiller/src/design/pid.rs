@@ -341,6 +341,9 @@ pub struct LoopMetrics {
     /// y(0⁺): the loop's feedthrough (nonzero for a biproper loop, as the ideal PID on a
     /// Padé-delayed first-order plant gives).
     pub y0_plus: f64,
+    /// Whether every closed-loop pole has a negative real part (the metrics of an unstable
+    /// loop only describe its first t_final seconds).
+    pub stable: bool,
 }
 
 /// The unit set-point step of unity negative feedback around `plant` with the ideal PID
@@ -377,6 +380,7 @@ pub fn pid_step_metrics(plant: &Fopdt, c: &PidGains, o: &LoopOptions) -> Result<
             den: t.den().degree(),
         }));
     }
+    let stable = t.poles()?.iter().all(|p| p.re < 0.0);
     let yf = t.dcgain()?;
     let sys = c2d(&tf2ss(&t)?, o.ts, Method::Zoh)?;
     let steps = o.t_final / o.ts;
@@ -406,6 +410,7 @@ pub fn pid_step_metrics(plant: &Fopdt, c: &PidGains, o: &LoopOptions) -> Result<
         itae: crate::metrics::itae(&time, &e),
         final_value: yf,
         y0_plus: y[0],
+        stable,
     })
 }
 

@@ -1,0 +1,249 @@
+//! `[design] kind = "pid"`: the tuning method, the FOPDT plant the rules read, and for a
+//! grid search its ranges, specifications and criterion ([`PidSpec`]).
+
+use super::{Doc, Table};
+use crate::error::CliError;
+use tiller::design::{Criterion, GridRange, LoopOptions, Rule, Specs};
+use tiller::plants::Fopdt;
+
+/// The tuning methods `tuning =` and `tiller tune --method` accept in this version.
+pub const METHODS: &[&str] = &["zn", "cc", "cc-thesis", "simc", "amigo", "grid"];
+
+/// The keys a PID `[design]` may carry.
+const KEYS: &[&str] = &[
+    "kind",
+    "tuning",
+    "fopdt",
+    "ts",
+    "pade_order",
+    "structure",
+    "grid",
+    "specs",
+    "criterion",
+];
+
+/// A tuning method.
+pub enum Method {
+    /// A rule table.
+    Rule(Rule),
+    /// The grid over K (s + a)²/s.
+    Grid {
+        /// K axis.
+        k: GridRange,
+        /// a axis.
+        a: GridRange,
+        /// Specifications.
+        specs: Specs,
+        /// Ranking of the feasible points.
+        criterion: Criterion,
+    },
+}
+
+/// A PID `[design]`.
+pub struct PidSpec {
+    /// The method's name as given (`ziegler-nichols` is reported as `zn`).
+    pub name: &'static str,
+    /// The method.
+    pub method: Method,
+    /// The plant K e^(−Ls)/(T s + 1).
+    pub fopdt: Fopdt,
+    /// Sample time of the discrete q's (`[design] ts`, else the model's when discrete).
+    pub ts: Option<f64>,
+    /// How tuned controllers are evaluated (`pade_order`, `[simulation] ts`, `t_final`).
+    pub eval: LoopOptions,
+}
+
+/// Parses the PID `[design]` of `doc`; `method` (`--method`) overrides `tuning`;
+/// `model_ts` is the `[model]`'s sample time when it is discrete.
+pub fn parse_pid(
+    doc: &Doc,
+    method: Option<&str>,
+    model_ts: Option<f64>,
+) -> Result<PidSpec, CliError> {
+    let dt = doc
+        .table("design")?
+        .ok_or_else(|| doc.err("design", "missing: the file needs a [design] table"))?;
+    let t = Table::new(doc, "design", dt);
+    match t.string("kind")? {
+        Some("pid") => {}
+        Some(k) => {
+            return Err(t.err(
+                "kind",
+                format!("tiller tune needs kind = \"pid\", got \"{k}\" (tiller design designs it)"),
+            ));
+        }
+        None => return Err(t.err("kind", "missing: tiller tune needs kind = \"pid\"")),
+    }
+    t.only(KEYS)?;
+    let given = match method {
+        Some(m) => m,
+        None => t.string("tuning")?.ok_or_else(|| {
+            t.err(
+                "tuning",
+                format!("missing (one of: {}), or give --method", METHODS.join(", ")),
+            )
+        })?,
+    };
+    let unknown = || {
+        let what = format!(
+            "unknown tuning method \"{given}\" (one of: {}; ziegler-nichols and cohen-coon are accepted for zn and cc)",
+            METHODS.join(", ")
+        );
+        match method {
+            Some(_) => CliError::usage(format!("--method: {what}")),
+            None => t.err("tuning", what),
+        }
+    };
+    let fopdt = parse_fopdt(&t)?;
+    let ts = match t.sample_time("ts")? {
+        Some(ts) => Some(ts),
+        None => model_ts,
+    };
+    let pade_order = match t.number("pade_order")? {
+        None => 1,
+        Some(x) if x.fract() == 0.0 && (1.0..=10.0).contains(&x) => x as usize,
+        Some(x) => return Err(t.err("pade_order", format!("must be an integer 1..=10, got {x}"))),
+    };
+    let eval = parse_eval(doc, pade_order)?;
+    let (name, method) = if given == "grid" {
+        ("grid", parse_grid(&t)?)
+    } else {
+        let rule = Rule::parse(given).ok_or_else(unknown)?;
+        for k in ["structure", "grid", "specs", "criterion"] {
+            if t.has(k) {
+                return Err(t.err(
+                    k,
+                    format!("is a grid-search key; tuning \"{given}\" is a rule table"),
+                ));
+            }
+        }
+        (rule.name(), Method::Rule(rule))
+    };
+    Ok(PidSpec {
+        name,
+        method,
+        fopdt,
+        ts,
+        eval,
+    })
+}
+
+/// `fopdt = { k, t, l }`.
+fn parse_fopdt(t: &Table) -> Result<Fopdt, CliError> {
+    let f = t.table("fopdt")?.ok_or_else(|| {
+        t.err(
+            "fopdt",
+            "missing: the plant's { k, t, l } (static gain, time constant in s, dead time in s) that the rules read",
+        )
+    })?;
+    f.only(&["k", "t", "l"])?;
+    let get =
+        |k: &str| -> Result<f64, CliError> { f.number(k)?.ok_or_else(|| f.err(k, "missing")) };
+    let (k, tau, l) = (get("k")?, get("t")?, get("l")?);
+    if l <= 0.0 {
+        return Err(f.err(
+            "l",
+            format!("must be > 0 (the tuning rules divide by the dead time), got {l}"),
+        ));
+    }
+    if tau <= 0.0 {
+        return Err(f.err("t", format!("must be > 0, got {tau}")));
+    }
+    if k == 0.0 {
+        return Err(f.err("k", "must be nonzero"));
+    }
+    Fopdt::new(k, tau, l).map_err(|e| CliError::at(&t.doc().file, &t.key("fopdt"), e))
+}
+
+/// `[simulation] ts` and `t_final` of the closed-loop evaluation (defaults 0.001 s, 30 s).
+fn parse_eval(doc: &Doc, pade_order: usize) -> Result<LoopOptions, CliError> {
+    let mut o = LoopOptions {
+        pade_order,
+        ..LoopOptions::default()
+    };
+    if let Some(st) = doc.table("simulation")? {
+        let s = Table::new(doc, "simulation", st);
+        s.only(&["ts", "t_final"])?;
+        if let Some(ts) = s.sample_time("ts")? {
+            o.ts = ts;
+        }
+        if let Some(tf) = s.number("t_final")? {
+            if tf <= 0.0 {
+                return Err(s.err("t_final", format!("must be > 0, got {tf}")));
+            }
+            o.t_final = tf;
+        }
+        if o.t_final / o.ts > tiller::design::MAX_LOOP_SAMPLES as f64 {
+            return Err(s.err("t_final", "t_final/ts is over 10^7 samples"));
+        }
+    }
+    Ok(o)
+}
+
+/// `structure`, `[design.grid]`, `[design.specs]`, `criterion` of a grid search.
+fn parse_grid(t: &Table) -> Result<Method, CliError> {
+    match t.string("structure")? {
+        None | Some("k(s+a)^2/s") => {}
+        Some(s) => {
+            return Err(t.err(
+                "structure",
+                format!("\"{s}\" is not a grid structure of this version (k(s+a)^2/s)"),
+            ));
+        }
+    }
+    let g = t.table("grid")?.ok_or_else(|| {
+        t.err(
+            "grid",
+            "missing: [design.grid] with k and a as { from, to, step }",
+        )
+    })?;
+    g.only(&["k", "a"])?;
+    let range = |k: &str| -> Result<GridRange, CliError> {
+        let r = g
+            .table(k)?
+            .ok_or_else(|| g.err(k, "missing: { from, to, step }"))?;
+        r.only(&["from", "to", "step"])?;
+        let get = |x: &str| r.number(x)?.ok_or_else(|| r.err(x, "missing"));
+        let gr = GridRange {
+            from: get("from")?,
+            to: get("to")?,
+            step: get("step")?,
+        };
+        if gr.step <= 0.0 {
+            return Err(r.err("step", format!("must be > 0, got {}", gr.step)));
+        }
+        if gr.to < gr.from {
+            return Err(r.err("to", format!("is below from ({} < {})", gr.to, gr.from)));
+        }
+        if (gr.to - gr.from) / gr.step > 1e6 {
+            return Err(r.err("step", "gives over 10^6 points"));
+        }
+        Ok(gr)
+    };
+    let (k, a) = (range("k")?, range("a")?);
+    let mut specs = Specs::default();
+    if let Some(s) = t.table("specs")? {
+        s.only(&["max_overshoot", "min_overshoot", "max_settling_time"])?;
+        specs.max_overshoot = s.number("max_overshoot")?;
+        specs.min_overshoot = s.number("min_overshoot")?;
+        specs.max_settling_time = s.number("max_settling_time")?;
+    }
+    let criterion = match t.string("criterion")? {
+        None | Some("iae") => Criterion::Iae,
+        Some("ise") => Criterion::Ise,
+        Some("itae") => Criterion::Itae,
+        Some("settling") => Criterion::Settling,
+        Some(c) => {
+            return Err(t.err(
+                "criterion",
+                format!("unknown \"{c}\" (one of: iae, ise, itae, settling)"),
+            ));
+        }
+    };
+    Ok(Method::Grid {
+        k,
+        a,
+        specs,
+        criterion,
+    })
+}

@@ -1,0 +1,127 @@
+//! `tiller tune`: the bench thesis's rule tables and grid search from files.
+
+use crate::common::*;
+
+const BENCH: &str = "examples/bench_pid.toml";
+
+#[test]
+fn golden_tune_bench() {
+    golden("tune_bench_zn", &["tune", BENCH, "--json"]);
+    golden(
+        "tune_bench_grid",
+        &["tune", &data("bench_grid.toml"), "--json"],
+    );
+}
+
+#[test]
+fn rule_tables_reproduce_tables_9_and_13_with_q_and_closed_loops() {
+    let v = json_of(&["tune", BENCH, "--json"]);
+    assert_eq!(v["method"], "zn");
+    let num = |x: &serde_json::Value| x.as_f64().unwrap();
+    assert!((num(&v["pid"]["kc"]) - 6.2843).abs() < 5e-4);
+    assert!((num(&v["pi"]["ti"]) - 3.7413).abs() < 5e-4);
+    assert!(v["p"]["ti"].is_null() && v["pi"]["td"].is_null());
+    // Table 12: overshoot 13.42 %, settling 6.7 s; the q's at the model's Ts = 0.01 s.
+    let cl = &v["pid"]["closed_loop"];
+    assert!((num(&cl["overshoot"]) - 13.42).abs() < 0.2);
+    assert!((num(&cl["settling_time"]) - 6.7).abs() < 0.1);
+    assert_eq!(v["ts"], 0.01);
+    assert_eq!(v["q"]["pid"].as_array().unwrap().len(), 3);
+    assert_eq!(v["q"]["p"][2], 0.0);
+    // --method overrides tuning; cohen-coon is accepted for cc.
+    let c = json_of(&["tune", BENCH, "--method", "cc-thesis", "--json"]);
+    assert!((num(&c["pid"]["kc"]) - 7.4628).abs() < 5e-4);
+    // Its PI (the thesis's Ti formula) closes an unstable loop: said, exit 0.
+    assert_eq!(c["pi"]["closed_loop"]["stable"], false);
+    assert!(
+        c["warnings"][0]
+            .as_str()
+            .unwrap()
+            .contains("PI loop is unstable")
+    );
+    let cc = json_of(&["tune", BENCH, "--method", "cohen-coon", "--json"]);
+    assert_eq!(cc["method"], "cc");
+    // SIMC and AMIGO have no P row.
+    let s = json_of(&["tune", BENCH, "--method", "simc", "--json"]);
+    assert!(s["p"].is_null() && s["pid"].is_null() && s["pi"]["kc"].is_number());
+    let text = tiller(&["tune", BENCH]);
+    assert_eq!(text.code, 0);
+    assert!(text.stdout.contains("PID") && text.stdout.contains("q0, q1, q2"));
+}
+
+#[test]
+fn grid_search_contains_both_thesis_controllers() {
+    let v = json_of(&["tune", &data("bench_grid.toml"), "--json"]);
+    assert_eq!(v["points"], 176);
+    let sols = v["solutions"].as_array().unwrap();
+    for (k, a) in [(1.6, 1.3), (2.6, 1.2)] {
+        assert!(
+            sols.iter()
+                .any(|p| (p["k"].as_f64().unwrap() - k).abs() < 1e-9
+                    && (p["a"].as_f64().unwrap() - a).abs() < 1e-9),
+            "K = {k}, a = {a}"
+        );
+    }
+    assert!(v["best"]["iae"].is_number() && v["nearest"].is_null());
+    // Specs nothing meets: empty solutions, the nearest miss, exit 0.
+    let text = std::fs::read_to_string(root().join(data("bench_grid.toml")))
+        .unwrap()
+        .replace("max_overshoot = 30.0", "max_overshoot = 0.1");
+    let p = bad("tune-grid-none.toml", &text);
+    let v = json_of(&["tune", p.to_str().unwrap(), "--json"]);
+    assert!(v["solutions"].as_array().unwrap().is_empty());
+    assert!(v["best"].is_null() && v["nearest"]["k"].is_number());
+}
+
+#[test]
+fn bad_pid_files_name_the_key() {
+    let base = "[design]\nkind = \"pid\"\ntuning = \"zn\"\nfopdt = { k = 1.0, t = 2.0, l = 0.5 }\n";
+    let run = |name: &str, text: &str, want: &str| fails(name, text, &["tune"], 2, want);
+    run(
+        "tune-l0.toml",
+        &base.replace("l = 0.5", "l = 0.0"),
+        "design.fopdt.l: must be > 0",
+    );
+    run(
+        "tune-method.toml",
+        &base.replace("\"zn\"", "\"zn-open\""),
+        "design.tuning: unknown tuning method \"zn-open\"",
+    );
+    run(
+        "tune-nofopdt.toml",
+        "[design]\nkind = \"pid\"\ntuning = \"zn\"\n",
+        "design.fopdt: missing",
+    );
+    run(
+        "tune-kind.toml",
+        &base.replace("\"pid\"", "\"dlqr\""),
+        "design.kind: tiller tune needs kind = \"pid\"",
+    );
+    run(
+        "tune-key.toml",
+        &format!("{base}wc = 0.5\n"),
+        "design.wc: unknown key",
+    );
+    let grid = "[design]\nkind = \"pid\"\ntuning = \"grid\"\nfopdt = { k = 1.0, t = 2.0, l = 0.5 }\n[design.grid]\nk = { from = 1.0, to = 2.0, step = 0.0 }\na = { from = 1.0, to = 2.0, step = 0.5 }\n";
+    run("tune-step.toml", grid, "design.grid.k.step: must be > 0");
+    run(
+        "tune-to.toml",
+        &grid.replace("to = 2.0, step = 0.0", "to = 0.5, step = 0.1"),
+        "design.grid.k.to: is below from",
+    );
+    run(
+        "tune-rule-grid.toml",
+        &format!("{base}criterion = \"iae\"\n"),
+        "design.criterion: is a grid-search key",
+    );
+    // An unknown --method is a usage error.
+    let p = bad("tune-ok.toml", base);
+    let r = tiller(&["tune", p.to_str().unwrap(), "--method", "pidtune"]);
+    assert_eq!(r.code, 2);
+    assert!(
+        r.stderr
+            .contains("--method: unknown tuning method \"pidtune\""),
+        "{}",
+        r.stderr
+    );
+}
