@@ -139,67 +139,55 @@ pub fn run(only: Option<&str>, budget: f64) -> Result<Output, CliError> {
         }
         json.insert("nonlinear".into(), Value::Array(arr));
     }
-    for (name, what) in [
+    // One-row workloads: (name, title, two count columns and their values, timing).
+    type OneRow = fn(f64) -> ([(&'static str, usize); 2], tiller::bench::Timing);
+    let one_rows: [(&str, &str, OneRow); 3] = [
         (
             "arx",
-            "arx (batch least squares by QR, ARX(4, 4, 1), 8 parameters)",
+            "arx (batch least squares by QR, ARX(4, 4, 1), 8 parameters) on 1e6 samples of a 4th-order ARX system",
+            |b| {
+                let r = tiller::bench::bench_arx(b);
+                ([("samples", r.samples), ("params", r.params)], r.timing)
+            },
         ),
         (
             "rls",
-            "rls (recursive least squares, lambda = 0.999, ARX(5, 5, 1), 10 parameters)",
+            "rls (recursive least squares, lambda = 0.999, ARX(5, 5, 1), 10 parameters) on 1e6 samples of a 4th-order ARX system",
+            |b| {
+                let r = tiller::bench::bench_rls(b);
+                ([("samples", r.samples), ("params", r.params)], r.timing)
+            },
         ),
-    ] {
+        (
+            "pid_grid",
+            "pid_grid (K (s + a)^2/s on the angular bench, K = 1:0.2:3, a = 0.5:0.1:2, 30 s steps at 0.01 s)",
+            |b| {
+                let r = tiller::bench::bench_pid_grid(b);
+                ([("points", r.points), ("samples", r.samples)], r.timing)
+            },
+        ),
+    ];
+    for (name, what, f) in one_rows {
         if only.is_some_and(|o| o != name) {
             continue;
         }
-        let r = if name == "arx" {
-            tiller::bench::bench_arx(budget)
-        } else {
-            tiller::bench::bench_rls(budget)
-        };
-        let _ = writeln!(t, "{what} on 1e6 samples of a 4th-order ARX system");
+        let ([(c1, v1), (c2, v2)], timing) = f(budget);
+        let _ = writeln!(t, "{what}");
         let _ = writeln!(
             t,
-            "{:>9} {:>7} {:>14} {:>14} {:>7}",
-            "samples", "params", "median (ms)", "min (ms)", "reps"
+            "{c1:>9} {c2:>9} {:>14} {:>14} {:>7}",
+            "median (ms)", "min (ms)", "reps"
         );
         let _ = writeln!(
             t,
-            "{:>9} {:>7} {:>14.3} {:>14.3} {:>7}",
-            r.samples,
-            r.params,
-            r.timing.median_s * 1e3,
-            r.timing.min_s * 1e3,
-            r.timing.reps
+            "{v1:>9} {v2:>9} {:>14.3} {:>14.3} {:>7}",
+            timing.median_s * 1e3,
+            timing.min_s * 1e3,
+            timing.reps
         );
         json.insert(
             name.into(),
-            json!([{"samples": r.samples, "params": r.params, "median_s": out::num(r.timing.median_s), "min_s": out::num(r.timing.min_s), "reps": r.timing.reps}]),
-        );
-    }
-    if only.is_none_or(|o| o == "pid_grid") {
-        let r = tiller::bench::bench_pid_grid(budget);
-        let _ = writeln!(
-            t,
-            "pid_grid (K (s + a)^2/s on the angular bench, K = 1:0.2:3, a = 0.5:0.1:2, 30 s steps at 0.01 s)"
-        );
-        let _ = writeln!(
-            t,
-            "{:>9} {:>9} {:>14} {:>14} {:>7}",
-            "points", "samples", "median (ms)", "min (ms)", "reps"
-        );
-        let _ = writeln!(
-            t,
-            "{:>9} {:>9} {:>14.3} {:>14.3} {:>7}",
-            r.points,
-            r.samples,
-            r.timing.median_s * 1e3,
-            r.timing.min_s * 1e3,
-            r.timing.reps
-        );
-        json.insert(
-            "pid_grid".into(),
-            json!([{"points": r.points, "samples": r.samples, "median_s": out::num(r.timing.median_s), "min_s": out::num(r.timing.min_s), "reps": r.timing.reps}]),
+            json!([{c1: v1, c2: v2, "median_s": out::num(timing.median_s), "min_s": out::num(timing.min_s), "reps": timing.reps}]),
         );
     }
     Ok(Output {
