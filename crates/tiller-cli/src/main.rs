@@ -125,6 +125,12 @@ enum Command {
         /// The tuning method (overrides [design] tuning).
         #[arg(long)]
         method: Option<String>,
+        /// Damping tuning: the target overshoot in percent (overrides [design] overshoot).
+        #[arg(long, allow_negative_numbers = true)]
+        overshoot: Option<f64>,
+        /// Damping tuning: the PI zero's Ti in s (overrides [design] ti).
+        #[arg(long, allow_negative_numbers = true)]
+        ti: Option<f64>,
     },
     /// A pseudo-random binary sequence (maximum-length shift register) to excite a plant:
     /// the CSV `k,u` on stdout, or to --csv.
@@ -262,7 +268,19 @@ fn run(cli: &Cli) -> Result<Output, CliError> {
             cmd::simulate::run(file, csv.as_deref(), plot.as_deref(), progress)
         }
         Command::Check { file } => cmd::check::run(file),
-        Command::Tune { file, method } => cmd::tune::run_tune(file, method.as_deref()),
+        Command::Tune {
+            file,
+            method,
+            overshoot,
+            ti,
+        } => cmd::tune::run_tune(
+            file,
+            method.as_deref(),
+            tiller_cli::file::pid::Overrides {
+                overshoot: *overshoot,
+                ti: *ti,
+            },
+        ),
         Command::Prbs {
             order,
             amplitude,

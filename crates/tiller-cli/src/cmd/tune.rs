@@ -10,10 +10,16 @@ use crate::output as out;
 use serde_json::{Value, json};
 use std::fmt::Write;
 use std::path::Path;
-use tiller::design::{GridPoint, LoopMetrics, PidGains, grid_k_a, pid_step_metrics, tune_fopdt};
+use tiller::design::{
+    GridPoint, LoopMetrics, PidGains, damping_pi, grid_k_a, pid_step_metrics, tune_fopdt,
+};
 
 /// `tiller tune FILE [--method M]`.
-pub fn run_tune(path: &Path, method: Option<&str>) -> Result<Output, CliError> {
+pub fn run_tune(
+    path: &Path,
+    method: Option<&str>,
+    over: crate::file::pid::Overrides,
+) -> Result<Output, CliError> {
     let doc = Doc::load(path)?;
     // The q's default to the model's sample time when it is discrete; the rules
     // themselves read only [design] fopdt.
@@ -22,7 +28,7 @@ pub fn run_tune(path: &Path, method: Option<&str>) -> Result<Output, CliError> {
         Err(_) if doc.table("model")?.is_none() => None,
         Err(e) => return Err(e),
     };
-    let spec = parse_pid(&doc, method, model_ts)?;
+    let spec = parse_pid(&doc, method, model_ts, over)?;
     let lib = |key: &str, e: tiller::DesignError| CliError::at(&doc.file, key, e);
     let f = spec.fopdt;
     let mut json = json!({
@@ -105,6 +111,45 @@ pub fn run_tune(path: &Path, method: Option<&str>) -> Result<Output, CliError> {
                 text,
                 "\nclosed loop: unity feedback, ideal PID, Padé {} of the delay, unit step over {} s",
                 spec.eval.pade_order, spec.eval.t_final
+            );
+            warnings
+        }
+        Method::Damping { overshoot, ti } => {
+            let d = damping_pi(f.k, f.tau, *overshoot, *ti).map_err(|e| {
+                let key = match &e {
+                    tiller::DesignError::Parameter { name, .. } => format!("design.{name}"),
+                    _ => "design".into(),
+                };
+                lib(&key, e)
+            })?;
+            let mut warnings = Vec::new();
+            if f.l > 0.0 {
+                warnings.push(format!(
+                    "the damping design places the poles of K/(T s + 1) and ignores the dead time L = {} s",
+                    out::fmt_num(f.l)
+                ));
+            }
+            json["zeta"] = out::num(d.zeta);
+            json["pi"] = json!({"kc": out::num(d.pi.kc), "ti": out::num(*ti), "td": Value::Null});
+            json["ki"] = out::num(d.ki);
+            json["poles"] = out::complexes(&d.poles);
+            if let Some(ts) = spec.ts {
+                let q = d.pi.q(ts).map_err(|e| lib("design.ts", e))?;
+                json["q"] = json!({"pi": out::vec(&q)});
+            }
+            let _ = writeln!(
+                text,
+                "overshoot {} % -> zeta = {}\nPI: Kc = {}, Ti = {} s (Ki = {}); closed-loop poles {}",
+                out::fmt_num(*overshoot),
+                out::fmt_num(d.zeta),
+                out::fmt_num(d.pi.kc),
+                out::fmt_num(*ti),
+                out::fmt_num(d.ki),
+                d.poles
+                    .iter()
+                    .map(|p| out::fmt_complex(*p))
+                    .collect::<Vec<_>>()
+                    .join(", ")
             );
             warnings
         }

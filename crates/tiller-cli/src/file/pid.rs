@@ -7,7 +7,7 @@ use tiller::design::{Criterion, GridRange, LoopOptions, Rule, Specs};
 use tiller::plants::Fopdt;
 
 /// The tuning methods `tuning =` and `tiller tune --method` accept in this version.
-pub const METHODS: &[&str] = &["zn", "cc", "cc-thesis", "simc", "amigo", "grid"];
+pub const METHODS: &[&str] = &["zn", "cc", "cc-thesis", "simc", "amigo", "damping", "grid"];
 
 /// The keys a PID `[design]` may carry.
 const KEYS: &[&str] = &[
@@ -20,12 +20,21 @@ const KEYS: &[&str] = &[
     "grid",
     "specs",
     "criterion",
+    "overshoot",
+    "ti",
 ];
 
 /// A tuning method.
 pub enum Method {
     /// A rule table.
     Rule(Rule),
+    /// The root-locus PI of a first-order plant at the damping ratio of an overshoot.
+    Damping {
+        /// Target overshoot, percent.
+        overshoot: f64,
+        /// The PI zero −1/Ti, s.
+        ti: f64,
+    },
     /// The grid over K (s + a)²/s.
     Grid {
         /// K axis.
@@ -53,12 +62,22 @@ pub struct PidSpec {
     pub eval: LoopOptions,
 }
 
+/// `--overshoot` and `--ti` of `tiller tune`, which override `[design] overshoot`, `ti`.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Overrides {
+    /// `--overshoot`.
+    pub overshoot: Option<f64>,
+    /// `--ti`.
+    pub ti: Option<f64>,
+}
+
 /// Parses the PID `[design]` of `doc`; `method` (`--method`) overrides `tuning`;
 /// `model_ts` is the `[model]`'s sample time when it is discrete.
 pub fn parse_pid(
     doc: &Doc,
     method: Option<&str>,
     model_ts: Option<f64>,
+    over: Overrides,
 ) -> Result<PidSpec, CliError> {
     let dt = doc
         .table("design")?
@@ -94,7 +113,7 @@ pub fn parse_pid(
             None => t.err("tuning", what),
         }
     };
-    let fopdt = parse_fopdt(&t)?;
+    let fopdt = parse_fopdt(&t, given == "damping")?;
     let ts = match t.sample_time("ts")? {
         Some(ts) => Some(ts),
         None => model_ts,
@@ -107,6 +126,25 @@ pub fn parse_pid(
     let eval = parse_eval(doc, pade_order)?;
     let (name, method) = if given == "grid" {
         ("grid", parse_grid(&t)?)
+    } else if given == "damping" {
+        let get = |k: &str, flag: Option<f64>, what: &str| -> Result<f64, CliError> {
+            match flag {
+                Some(v) => Ok(v),
+                None => t.number(k)?.ok_or_else(|| {
+                    t.err(
+                        k,
+                        format!("missing: damping tuning needs {what} (or --{k})"),
+                    )
+                }),
+            }
+        };
+        let overshoot = get(
+            "overshoot",
+            over.overshoot,
+            "the target overshoot in percent",
+        )?;
+        let ti = get("ti", over.ti, "the PI zero's Ti in s")?;
+        ("damping", Method::Damping { overshoot, ti })
     } else {
         let rule = Rule::parse(given).ok_or_else(unknown)?;
         for k in ["structure", "grid", "specs", "criterion"] {
@@ -128,8 +166,9 @@ pub fn parse_pid(
     })
 }
 
-/// `fopdt = { k, t, l }`.
-fn parse_fopdt(t: &Table) -> Result<Fopdt, CliError> {
+/// `fopdt = { k, t, l }` (`l` may be left out, meaning 0, for the damping design of a
+/// first-order plant; the rules need l > 0).
+fn parse_fopdt(t: &Table, first_order: bool) -> Result<Fopdt, CliError> {
     let f = t.table("fopdt")?.ok_or_else(|| {
         t.err(
             "fopdt",
@@ -139,8 +178,16 @@ fn parse_fopdt(t: &Table) -> Result<Fopdt, CliError> {
     f.only(&["k", "t", "l"])?;
     let get =
         |k: &str| -> Result<f64, CliError> { f.number(k)?.ok_or_else(|| f.err(k, "missing")) };
-    let (k, tau, l) = (get("k")?, get("t")?, get("l")?);
-    if l <= 0.0 {
+    let l = if first_order {
+        f.number("l")?.unwrap_or(0.0)
+    } else {
+        get("l")?
+    };
+    let (k, tau) = (get("k")?, get("t")?);
+    if first_order && l < 0.0 {
+        return Err(f.err("l", format!("must be >= 0, got {l}")));
+    }
+    if !first_order && l <= 0.0 {
         return Err(f.err(
             "l",
             format!("must be > 0 (the tuning rules divide by the dead time), got {l}"),

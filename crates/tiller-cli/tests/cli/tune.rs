@@ -125,3 +125,37 @@ fn bad_pid_files_name_the_key() {
         r.stderr
     );
 }
+
+#[test]
+fn damping_tuning_places_the_pi_poles_at_the_overshoots_zeta() {
+    // The USV's decoupled yaw loop q22 = 1/(1.98 s + 1), Ti = 0.85 s, zeta of 3.94 %.
+    let text = "[design]\nkind = \"pid\"\ntuning = \"damping\"\nfopdt = { k = 1.0, t = 1.98 }\novershoot = 3.94\nti = 0.85\n";
+    let p = bad("tune-damping.toml", text);
+    let ps = p.to_str().unwrap();
+    let v = json_of(&["tune", ps, "--json"]);
+    let zeta = v["zeta"].as_f64().unwrap();
+    assert!((zeta - 0.7173).abs() < 1e-4, "{zeta}");
+    let (re, im) = (
+        v["poles"][0][0].as_f64().unwrap(),
+        v["poles"][0][1].as_f64().unwrap(),
+    );
+    assert!((-re / re.hypot(im) - zeta).abs() < 1e-9);
+    assert!(v["pi"]["td"].is_null() && v["ki"].is_number());
+    // --overshoot and --ti override the file; an unreachable zeta names ti.
+    let o = json_of(&["tune", ps, "--overshoot", "2", "--ti", "0.5", "--json"]);
+    assert!(o["zeta"].as_f64().unwrap() > zeta);
+    fails(
+        "tune-damping-far.toml",
+        &text.replace("ti = 0.85", "ti = 3.0"),
+        &["tune"],
+        2,
+        "design.ti: ti = 3: needs Ti <= zeta^2 T",
+    );
+    fails(
+        "tune-damping-noos.toml",
+        &text.replace("overshoot = 3.94\n", ""),
+        &["tune"],
+        2,
+        "design.overshoot: missing",
+    );
+}

@@ -14,9 +14,9 @@ pub use kalman::{Kalman, dlqe, lqe};
 pub use lq::{Lq, dlqr, dlqr_with, lqr, lqr_sys, lqr_with};
 pub use lqg::{LqgDesign, lqg_velocity};
 pub use pid::{
-    Criterion, GridPoint, GridRange, GridResult, LoopMetrics, LoopOptions, MAX_LOOP_SAMPLES,
-    PidGains, Rule, RuleTuning, Specs, grid_k_a, pid_step_metrics, tune_fopdt,
-    ziegler_nichols_closed,
+    Criterion, DampingPi, GridPoint, GridRange, GridResult, LoopMetrics, LoopOptions,
+    MAX_LOOP_SAMPLES, PidGains, Rule, RuleTuning, Specs, damping_pi, grid_k_a, pid_step_metrics,
+    tune_fopdt, zeta_from_overshoot, ziegler_nichols_closed,
 };
 pub use runtime::Runtime;
 pub use tracking::{Dlqti, Lqi, dlqt_i, lqi};

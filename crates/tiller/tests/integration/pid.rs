@@ -350,3 +350,50 @@ fn bench_grid_contains_both_optimisation_controllers() {
     };
     assert!(grid_k_a(&g, k, zero, &specs, Criterion::Iae, &LoopOptions::default()).is_err());
 }
+
+#[test]
+fn damping_ratio_from_overshoot_and_the_root_locus_pi() {
+    use tiller::design::{damping_pi, zeta_from_overshoot};
+    // The USV thesis's PI damping ratios from its DLQT-I overshoots (x_g = 0 model:
+    // 3.77, 3.66, 3.94 %), printed as 0.72, 0.73, 0.718: 0.7220, 0.7251, 0.7173 (the
+    // third 7e-4 from its three printed digits, as 3.92 %, the PI's own overshoot, gives).
+    for (os, want, tol) in [
+        (3.77, 0.72, 0.005),
+        (3.66, 0.73, 0.005),
+        (3.94, 0.718, 0.001),
+    ] {
+        let z = zeta_from_overshoot(os).unwrap();
+        assert!((z - want).abs() <= tol, "{os} %: zeta = {z}");
+        // And back: the overshoot of that zeta.
+        let mp = 100.0 * (-z * std::f64::consts::PI / (1.0 - z * z).sqrt()).exp();
+        assert!((mp - os).abs() < 1e-9);
+    }
+    // The root-locus PI: the closed-loop poles of K/(Ts + 1) under Kc (1 + 1/(Ti s)) have
+    // the damping ratio, and of the two gains that give it the smaller is taken.
+    for (k, t, os, ti) in [
+        (1.0, 1.0, 4.3, 0.5),
+        (0.2, 5.0, 10.0, 1.0),
+        (3.0, 0.5, 1.0, 0.2),
+    ] {
+        let d = damping_pi(k, t, os, ti).unwrap();
+        for p in d.poles {
+            assert!((-p.re / p.norm() - d.zeta).abs() < 1e-9, "{p}");
+        }
+        let (a, b) = (1.0 / t, k / t);
+        // The characteristic polynomial's coefficients from the gain.
+        let sum = -(d.poles[0].re + d.poles[1].re);
+        assert!((sum - (a + b * d.pi.kc)).abs() < 1e-9 * sum);
+        assert!((d.ki - d.pi.kc / ti).abs() < 1e-15);
+        // The other gain with this zeta is larger.
+        let (qa, qb) = (b * b, 2.0 * a * b - 4.0 * d.zeta * d.zeta * b / ti);
+        let other = -qb / qa - d.pi.kc;
+        assert!(other >= d.pi.kc);
+    }
+    // A zero too far left: the locus never reaches that zeta.
+    let e = damping_pi(1.0, 1.0, 1.0, 100.0).unwrap_err();
+    assert!(
+        matches!(e, DesignError::Parameter { name: "ti", .. }),
+        "{e}"
+    );
+    assert!(zeta_from_overshoot(0.0).is_err() && zeta_from_overshoot(100.0).is_err());
+}
