@@ -24,6 +24,7 @@ mod layout;
 mod lqg;
 mod lqg_fixed;
 mod lqi;
+mod pid;
 mod real;
 mod state_feedback;
 
@@ -32,6 +33,7 @@ pub use layout::{Columns, dot, gemv, gemv_fixed, gemv_inline};
 pub use lqg::{BadBlock, Lqg};
 pub use lqg_fixed::LqgFixed;
 pub use lqi::Lqi;
+pub use pid::{IncrementalPi, IncrementalPid};
 pub use real::Real;
 pub use state_feedback::{StateFeedback, StateFeedbackBuf};
 

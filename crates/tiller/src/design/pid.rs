@@ -64,6 +64,21 @@ impl PidGains {
     }
 }
 
+impl PidGains {
+    /// The tiller-core runtime of this controller at sample time `ts`: the incremental PID
+    /// with the q's of [`PidGains::q`], what the firmware runs.
+    ///
+    /// ```
+    /// use tiller::design::PidGains;
+    /// let mut c = PidGains { kc: 2.0, ti: Some(1.0), td: None }.incremental(0.1)?;
+    /// assert_eq!(c.update(1.0, 0.0), 2.0 * (1.0 + 0.05)); // q0 e(0)
+    /// # Ok::<(), tiller::DesignError>(())
+    /// ```
+    pub fn incremental(&self, ts: f64) -> Result<tiller_core::IncrementalPid<f64>> {
+        Ok(tiller_core::IncrementalPid::new(self.q(ts)?))
+    }
+}
+
 /// A tuning rule of [`tune_fopdt`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Rule {
