@@ -48,6 +48,15 @@ pub fn run_tune(
     let warnings = match &spec.method {
         Method::Rule(rule) => {
             let t = tune_fopdt(*rule, &f).map_err(|e| lib("design.fopdt", e))?;
+            if let Some((ku, pu)) = t.ultimate {
+                json["ultimate"] = json!({"ku": out::num(ku), "pu": out::num(pu)});
+                let _ = writeln!(
+                    text,
+                    "ultimate gain Ku = {}, period Pu = {} s (the exact delay's phase crossover)",
+                    out::fmt_num(ku),
+                    out::fmt_num(pu)
+                );
+            }
             let _ = writeln!(
                 text,
                 "\n{:<5} {:>10} {:>10} {:>10} {:>12} {:>12} {:>10}",

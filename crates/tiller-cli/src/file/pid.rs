@@ -7,7 +7,16 @@ use tiller::design::{Criterion, GridRange, LoopOptions, Rule, Specs};
 use tiller::plants::Fopdt;
 
 /// The tuning methods `tuning =` and `tiller tune --method` accept in this version.
-pub const METHODS: &[&str] = &["zn", "cc", "cc-thesis", "simc", "amigo", "damping", "grid"];
+pub const METHODS: &[&str] = &[
+    "zn",
+    "zn-closed",
+    "cc",
+    "cc-thesis",
+    "simc",
+    "amigo",
+    "damping",
+    "grid",
+];
 
 /// The keys a PID `[design]` may carry.
 const KEYS: &[&str] = &[

@@ -41,6 +41,11 @@ fn rule_tables_reproduce_tables_9_and_13_with_q_and_closed_loops() {
     );
     let cc = json_of(&["tune", BENCH, "--method", "cohen-coon", "--json"]);
     assert_eq!(cc["method"], "cc");
+    // The closed-loop rule from the exact delay's ultimate gain and period.
+    let z = json_of(&["tune", BENCH, "--method", "zn-closed", "--json"]);
+    let (ku, pu) = (num(&z["ultimate"]["ku"]), num(&z["ultimate"]["pu"]));
+    assert!((ku - 9.253699).abs() < 1e-6 && (pu - 4.049751).abs() < 1e-6);
+    assert!((num(&z["pid"]["td"]) - pu / 8.0).abs() < 1e-12);
     // SIMC and AMIGO have no P row.
     let s = json_of(&["tune", BENCH, "--method", "simc", "--json"]);
     assert!(s["p"].is_null() && s["pid"].is_null() && s["pi"]["kc"].is_number());

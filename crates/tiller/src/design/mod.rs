@@ -16,7 +16,7 @@ pub use lqg::{LqgDesign, lqg_velocity};
 pub use pid::{
     Criterion, DampingPi, GridPoint, GridRange, GridResult, LoopMetrics, LoopOptions,
     MAX_LOOP_SAMPLES, PidGains, Rule, RuleTuning, Specs, damping_pi, grid_k_a, pid_step_metrics,
-    tune_fopdt, zeta_from_overshoot, ziegler_nichols_closed,
+    tune_fopdt, ultimate_fopdt, zeta_from_overshoot, ziegler_nichols_closed,
 };
 pub use runtime::Runtime;
 pub use tracking::{Dlqti, Lqi, dlqt_i, lqi};

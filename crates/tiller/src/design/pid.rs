@@ -84,6 +84,8 @@ impl PidGains {
 pub enum Rule {
     /// Ziegler–Nichols open loop (reaction curve, 1942).
     ZieglerNichols,
+    /// Ziegler–Nichols closed loop (ultimate cycle), Ku and Pu from [`ultimate_fopdt`].
+    ZieglerNicholsClosed,
     /// Cohen–Coon, the classic 1953 table.
     CohenCoon,
     /// Cohen–Coon as the angular-bench thesis's Table 3 prints it (its PI Ti differs from
@@ -97,18 +99,21 @@ pub enum Rule {
 
 impl Rule {
     /// Every rule, in the order above.
-    pub const ALL: [Rule; 5] = [
+    pub const ALL: [Rule; 6] = [
         Rule::ZieglerNichols,
+        Rule::ZieglerNicholsClosed,
         Rule::CohenCoon,
         Rule::CohenCoonThesis,
         Rule::Simc,
         Rule::Amigo,
     ];
 
-    /// The rule's name as the CLI spells it (`zn`, `cc`, `cc-thesis`, `simc`, `amigo`).
+    /// The rule's name as the CLI spells it (`zn`, `zn-closed`, `cc`, `cc-thesis`, `simc`,
+    /// `amigo`).
     pub fn name(self) -> &'static str {
         match self {
             Rule::ZieglerNichols => "zn",
+            Rule::ZieglerNicholsClosed => "zn-closed",
             Rule::CohenCoon => "cc",
             Rule::CohenCoonThesis => "cc-thesis",
             Rule::Simc => "simc",
@@ -138,6 +143,8 @@ pub struct RuleTuning {
     pub pid: Option<PidGains>,
     /// E.g. Cohen–Coon used at L/T outside 0.1–1, with the range.
     pub warnings: Vec<String>,
+    /// (Ku, Pu) for the closed-loop rule.
+    pub ultimate: Option<(f64, f64)>,
 }
 
 fn row(kc: f64, ti: Option<f64>, td: Option<f64>) -> Option<PidGains> {
@@ -149,6 +156,7 @@ fn row(kc: f64, ti: Option<f64>, td: Option<f64>) -> Option<PidGains> {
 /// | rule | P Kc | PI Kc, Ti | PID Kc, Ti, Td |
 /// |---|---|---|---|
 /// | `zn` | T/(KL) | 0.9 T/(KL), L/0.3 | 1.2 T/(KL), 2L, 0.5L |
+/// | `zn-closed` | 0.5 Ku | 0.45 Ku, Pu/1.2 | 0.6 Ku, Pu/2, Pu/8 (Ku, Pu of [`ultimate_fopdt`]) |
 /// | `cc` | (T/(KL))(1 + r/3) | (T/(KL))(0.9 + r/12), L(30 + 3r)/(9 + 20r) | (T/(KL))(4/3 + r/4), L(32 + 6r)/(13 + 8r), 4L/(11 + 2r) |
 /// | `cc-thesis` | (1.03 + 0.35r) T/(KL) | (0.9 + 0.083r) T/(KL), L(0.9 + 0.083r)/(1.27 + 0.6r) | (1.35 + 0.25r) T/(KL), L(1.35 + 0.25r)/(0.52 + 0.33r), 0.5L/(1.35 + 0.25r) |
 /// | `simc` | — | T/(K(τc + L)), min(T, 4(τc + L)), τc = L | — |
@@ -186,6 +194,12 @@ pub fn tune_fopdt(rule: Rule, g: &Fopdt) -> Result<RuleTuning> {
     let a = t / (k * l);
     let mut warnings = Vec::new();
     let (p, pi, pid) = match rule {
+        Rule::ZieglerNicholsClosed => {
+            let (ku, pu) = ultimate_fopdt(g)?;
+            let mut t = ziegler_nichols_closed(ku, pu)?;
+            t.ultimate = Some((ku, pu));
+            return Ok(t);
+        }
         Rule::ZieglerNichols => (
             row(a, None, None),
             row(0.9 * a, Some(l / 0.3), None),
@@ -251,6 +265,7 @@ pub fn tune_fopdt(rule: Rule, g: &Fopdt) -> Result<RuleTuning> {
         pi,
         pid,
         warnings,
+        ultimate: None,
     })
 }
 
@@ -277,6 +292,7 @@ pub fn ziegler_nichols_closed(ku: f64, pu: f64) -> Result<RuleTuning> {
         pi: row(0.45 * ku, Some(pu / 1.2), None),
         pid: row(0.6 * ku, Some(pu / 2.0), Some(pu / 8.0)),
         warnings: Vec::new(),
+        ultimate: None,
     })
 }
 
@@ -752,4 +768,52 @@ pub fn damping_pi(k: f64, t: f64, overshoot: f64, ti: f64) -> Result<DampingPi> 
         ki: kc / ti,
         poles,
     })
+}
+
+/// The ultimate gain Ku and period Pu of the plant K e^(−Ls)/(T s + 1) with its exact
+/// delay: the phase crossover ωu solves ωL + atan(ωT) = π (the phase falls monotonically,
+/// so the root is unique, in (0, π/L]; found by bisection to the last bit), then
+/// Ku = 1/|G(jωu)| = √(1 + (ωu T)²)/|K| and Pu = 2π/ωu. The inputs of
+/// [`ziegler_nichols_closed`] without a relay experiment.
+///
+/// ```
+/// use tiller::design::ultimate_fopdt;
+/// use tiller::plants::Fopdt;
+/// let (ku, pu) = ultimate_fopdt(&Fopdt::new(1.0, 1.0, 1.0)?)?;
+/// assert!((ku - 2.2618).abs() < 1e-4 && (pu - 3.0971).abs() < 1e-4);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub fn ultimate_fopdt(g: &Fopdt) -> Result<(f64, f64)> {
+    if g.l <= 0.0 {
+        return Err(DesignError::Parameter {
+            name: "fopdt.l",
+            value: g.l,
+            need: "a dead time L > 0 (without one the phase never reaches -180 degrees)",
+        });
+    }
+    if g.k == 0.0 {
+        return Err(DesignError::Parameter {
+            name: "fopdt.k",
+            value: g.k,
+            need: "a nonzero static gain K",
+        });
+    }
+    let f = |w: f64| w * g.l + (w * g.tau).atan() - std::f64::consts::PI;
+    let (mut lo, mut hi) = (0.0, std::f64::consts::PI / g.l);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if mid <= lo || mid >= hi {
+            break;
+        }
+        if f(mid) < 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let wu = 0.5 * (lo + hi);
+    Ok((
+        (1.0 + (wu * g.tau).powi(2)).sqrt() / g.k.abs(),
+        2.0 * std::f64::consts::PI / wu,
+    ))
 }

@@ -397,3 +397,42 @@ fn damping_ratio_from_overshoot_and_the_root_locus_pi() {
     );
     assert!(zeta_from_overshoot(0.0).is_err() && zeta_from_overshoot(100.0).is_err());
 }
+
+#[test]
+fn ultimate_gain_and_period_of_the_exact_delay() {
+    use tiller::design::ultimate_fopdt;
+    for (k, t, l) in [(1.0, 1.0, 1.0), (0.6365, 3.7412, 1.1224), (-2.0, 10.0, 0.3)] {
+        let g = Fopdt::new(k, t, l).unwrap();
+        let (ku, pu) = ultimate_fopdt(&g).unwrap();
+        // At ωu = 2π/Pu the loop Ku·G(jωu) is exactly −1 (for K < 0, +1: the magnitude
+        // is what Ku inverts).
+        let w = 2.0 * std::f64::consts::PI / pu;
+        let (c, s) = ((w * l).cos(), -(w * l).sin());
+        // G = K (c + j s)/(1 + j ωT).
+        let den = 1.0 + (w * t).powi(2);
+        let re = k * (c + s * w * t) / den;
+        let im = k * (s - c * w * t) / den;
+        assert!((ku * re.hypot(im) - 1.0).abs() < 1e-12, "|L| at wu");
+        assert!(im.abs() < 1e-12 * re.abs(), "the phase is -180 degrees");
+        assert!(re * k.signum() < 0.0);
+    }
+    // scipy's brentq on the same equation: Ku = 9.253699, Pu = 4.049751 for the bench.
+    let (ku, pu) = ultimate_fopdt(&bench(1.1224)).unwrap();
+    assert!((ku - 9.253699).abs() < 1e-6 && (pu - 4.049751).abs() < 1e-6);
+    let t = tune_fopdt(Rule::ZieglerNicholsClosed, &bench(1.1224)).unwrap();
+    assert_eq!(t.ultimate, Some((ku, pu)));
+    close(
+        flat(t.pid),
+        [0.6 * ku, pu / 2.0, pu / 8.0],
+        1e-12,
+        "zn-closed PID",
+    );
+    let e = ultimate_fopdt(&Fopdt::new(1.0, 1.0, 0.0).unwrap()).unwrap_err();
+    assert!(matches!(
+        e,
+        DesignError::Parameter {
+            name: "fopdt.l",
+            ..
+        }
+    ));
+}
