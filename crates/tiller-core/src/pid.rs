@@ -4,6 +4,33 @@
 
 use crate::{Controller, Real};
 
+/// The [`Controller`] of a one-measurement, one-reference, one-control runtime with
+/// `update(r, y) -> u` and `reset_state()`.
+macro_rules! siso_controller {
+    ($t:ident) => {
+        impl<R: Real> Controller<R> for $t<R> {
+            fn n_measurements(&self) -> usize {
+                1
+            }
+            fn n_references(&self) -> usize {
+                1
+            }
+            fn n_controls(&self) -> usize {
+                1
+            }
+            fn step(&mut self, y: &[R], r: &[R], u: &mut [R]) {
+                debug_assert!(y.len() == 1 && r.len() == 1 && u.len() == 1);
+                if let (Some(&y), Some(&r), Some(u)) = (y.first(), r.first(), u.first_mut()) {
+                    *u = self.update(r, y);
+                }
+            }
+            fn reset(&mut self) {
+                self.reset_state();
+            }
+        }
+    };
+}
+
 /// `x` clamped to [lo, hi] (`lo <= hi` is checked where the limits are set).
 #[inline]
 fn clamp<R: Real>(x: R, lo: R, hi: R) -> R {
@@ -96,6 +123,10 @@ impl<R: Real> IncrementalPid<R> {
         }
     }
 
+    fn reset_state(&mut self) {
+        self.reset_to(R::ZERO);
+    }
+
     /// One sample with reference `r` and measurement `y`: returns u(k).
     #[inline]
     pub fn update(&mut self, r: R, y: R) -> R {
@@ -109,26 +140,7 @@ impl<R: Real> IncrementalPid<R> {
     }
 }
 
-impl<R: Real> Controller<R> for IncrementalPid<R> {
-    fn n_measurements(&self) -> usize {
-        1
-    }
-    fn n_references(&self) -> usize {
-        1
-    }
-    fn n_controls(&self) -> usize {
-        1
-    }
-    fn step(&mut self, y: &[R], r: &[R], u: &mut [R]) {
-        debug_assert!(y.len() == 1 && r.len() == 1 && u.len() == 1);
-        if let (Some(&y), Some(&r), Some(u)) = (y.first(), r.first(), u.first_mut()) {
-            *u = self.update(r, y);
-        }
-    }
-    fn reset(&mut self) {
-        self.reset_to(R::ZERO);
-    }
-}
+siso_controller!(IncrementalPid);
 
 /// The USV thesis's incremental PI, u(k) = u(k−1) + K1 (y(k) − y(k−1)) + K2 (y(k−1) − r),
 /// with K1 = −Kp and K2 = −Kp h/Ti (proportional action on the measurement, so a
@@ -185,6 +197,14 @@ impl<R: Real> IncrementalPi<R> {
         (self.k1, self.k2)
     }
 
+    fn reset_state(&mut self) {
+        self.y1 = None;
+        self.u1 = match (self.lo, self.hi) {
+            (Some(lo), Some(hi)) => clamp(R::ZERO, lo, hi),
+            _ => R::ZERO,
+        };
+    }
+
     /// One sample with reference `r` and measurement `y`: returns u(k).
     #[inline]
     pub fn update(&mut self, r: R, y: R) -> R {
@@ -200,27 +220,4 @@ impl<R: Real> IncrementalPi<R> {
     }
 }
 
-impl<R: Real> Controller<R> for IncrementalPi<R> {
-    fn n_measurements(&self) -> usize {
-        1
-    }
-    fn n_references(&self) -> usize {
-        1
-    }
-    fn n_controls(&self) -> usize {
-        1
-    }
-    fn step(&mut self, y: &[R], r: &[R], u: &mut [R]) {
-        debug_assert!(y.len() == 1 && r.len() == 1 && u.len() == 1);
-        if let (Some(&y), Some(&r), Some(u)) = (y.first(), r.first(), u.first_mut()) {
-            *u = self.update(r, y);
-        }
-    }
-    fn reset(&mut self) {
-        self.y1 = None;
-        self.u1 = match (self.lo, self.hi) {
-            (Some(lo), Some(hi)) => clamp(R::ZERO, lo, hi),
-            _ => R::ZERO,
-        };
-    }
-}
+siso_controller!(IncrementalPi);
