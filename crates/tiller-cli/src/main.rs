@@ -132,6 +132,30 @@ enum Command {
         #[arg(long, allow_negative_numbers = true)]
         ti: Option<f64>,
     },
+    /// Bode magnitude and unwrapped phase of a model (singular values too when MIMO); a
+    /// SISO model's margins are marked on the plot.
+    Bode {
+        /// Model file.
+        file: PathBuf,
+        /// Lowest frequency, rad/s (default: a decade below the slowest pole or zero).
+        #[arg(long, allow_negative_numbers = true)]
+        wmin: Option<f64>,
+        /// Highest frequency, rad/s (default: a decade above the fastest, or pi/Ts).
+        #[arg(long, allow_negative_numbers = true)]
+        wmax: Option<f64>,
+        /// Number of log-spaced frequencies.
+        #[arg(long, default_value_t = 500)]
+        points: usize,
+        /// Draw magnitude and phase to this PNG or SVG file.
+        #[arg(long)]
+        plot: Option<PathBuf>,
+    },
+    /// Gain, phase and delay margins of the [model] as the open loop L under unity negative
+    /// feedback (MATLAB's margin and allmargin), with the peaks Ms of |S| and Mt of |T|.
+    Margins {
+        /// Model file: the open loop.
+        file: PathBuf,
+    },
     /// A pseudo-random binary sequence (maximum-length shift register) to excite a plant:
     /// the CSV `k,u` on stdout, or to --csv.
     Prbs {
@@ -281,6 +305,22 @@ fn run(cli: &Cli) -> Result<Output, CliError> {
                 ti: *ti,
             },
         ),
+        Command::Bode {
+            file,
+            wmin,
+            wmax,
+            points,
+            plot,
+        } => cmd::freq::run_bode(
+            file,
+            cmd::freq::Grid {
+                wmin: *wmin,
+                wmax: *wmax,
+                points: *points,
+            },
+            plot.as_deref(),
+        ),
+        Command::Margins { file } => cmd::freq::run_margins(file),
         Command::Prbs {
             order,
             amplitude,

@@ -5,7 +5,8 @@
 //! - [`lti`]: models — [`lti::StateSpace`] (validated at construction, domain and names
 //!   carried), [`lti::Tf`], [`lti::TfMatrix`], conversions and interconnections;
 //! - [`discretize`]: `c2d` (ZOH, FOH, Tustin, Euler, backward, matched), `d2c`, Padé;
-//! - [`analysis`]: controllability, observability, PBH tests, damping;
+//! - [`analysis`]: controllability, observability, PBH tests, damping; frequency
+//!   response (Bode, singular values, Nyquist), margins and sensitivity peaks;
 //! - [`riccati`]: DARE and CARE (robust doubling or Hamiltonian Schur with Newton
 //!   refinement, Laub's ordered Schur), with verification;
 //! - [`design`]: LQR/DLQR, Kalman filters, the velocity-form LQG, DLQT-I, LQI — each

@@ -6,6 +6,7 @@ pub mod bench;
 pub mod check;
 pub mod convert;
 pub mod design;
+pub mod freq;
 pub mod ident;
 pub mod riccati;
 pub mod simulate;

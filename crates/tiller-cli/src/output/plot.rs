@@ -155,10 +155,41 @@ fn tick(v: &f64) -> String {
 /// Width of the legend column right of each panel (at scale 1): legends never cover data.
 const LEGEND_WIDTH: u32 = 150;
 
+/// A panel's horizontal axis: its label, and whether the values are log₁₀ of the
+/// quantity (a frequency axis, ticks labelled with the frequency itself).
+#[derive(Clone, Copy)]
+struct XAxis<'a> {
+    desc: &'a str,
+    log: bool,
+}
+
+const TIME: XAxis<'static> = XAxis {
+    desc: "t (s)",
+    log: false,
+};
+
+/// A tick of a log₁₀ axis: the value 10^v (0.01, 1, 100, 1e+03).
+fn log_tick(v: &f64) -> String {
+    let x = 10f64.powf(*v);
+    if (v - v.round()).abs() < 1e-9 {
+        let e = v.round() as i32;
+        if (-3..=4).contains(&e) {
+            return tick(&10f64.powi(e));
+        }
+        return format!("1e{e}");
+    }
+    format!("{:.2}", x)
+        .trim_end_matches('0')
+        .trim_end_matches('.')
+        .to_string()
+}
+
+#[allow(clippy::too_many_arguments)]
 fn panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     k: u32,
     caption: &str,
+    x: XAxis,
     y_desc: &str,
     (t0, t_end): (f64, f64),
     (lo, hi): (f64, f64),
@@ -175,11 +206,18 @@ fn panel<DB: DrawingBackend>(
         .y_label_area_size(px(64))
         .build_cartesian_2d(t0..t_end.max(t0 + f64::MIN_POSITIVE), lo..hi)
         .map_err(e)?;
+    // A log axis gets one label per decade (plotters' linear ticks would fall between).
+    let x_labels = if x.log {
+        ((t_end - t0).ceil() as usize + 1).max(3)
+    } else {
+        10
+    };
     chart
         .configure_mesh()
-        .x_desc("t (s)")
+        .x_labels(x_labels)
+        .x_desc(x.desc)
         .y_desc(y_desc)
-        .x_label_formatter(&tick)
+        .x_label_formatter(if x.log { &log_tick } else { &tick })
         .y_label_formatter(&tick)
         .label_style(("sans-serif", px(13)))
         .axis_desc_style(("sans-serif", px(14)))
@@ -279,6 +317,7 @@ fn draw<DB: DrawingBackend>(
             &areas[i],
             k,
             &format!("output {name}"),
+            TIME,
             &axis,
             t_span,
             range,
@@ -300,6 +339,7 @@ fn draw<DB: DrawingBackend>(
             &areas[p],
             k,
             l.series.inputs,
+            TIME,
             "u",
             t_span,
             range(&all),
@@ -327,6 +367,7 @@ fn draw<DB: DrawingBackend>(
             &areas[last],
             k,
             "estimated states",
+            TIME,
             "estimate",
             t_span,
             range(&all),
@@ -374,40 +415,154 @@ fn downsample_2x(big: &[u8], w: usize, h: usize) -> Vec<u8> {
     small
 }
 
-/// Writes the figure of `tr` to `path`: PNG for `.png`, SVG for `.svg`. A PNG is drawn at
-/// twice its size and averaged down 2×2, which anti-aliases its lines and text (the bitmap
-/// backend draws neither smoothed); an SVG is smoothed by its viewer.
-pub fn plot(path: &Path, tr: &Trace, labels: &Labels) -> Result<(), String> {
+/// A figure drawn at scale `k` (1 for SVG, 2 for the oversampled PNG).
+trait Figure {
+    fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, Shift>, k: u32) -> Result<(), String>;
+}
+
+struct RunFigure<'a> {
+    tr: &'a Trace,
+    labels: &'a Labels<'a>,
+}
+
+impl Figure for RunFigure<'_> {
+    fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, Shift>, k: u32) -> Result<(), String> {
+        draw(root, k, self.tr, self.labels)
+    }
+}
+
+/// Writes a figure of w × h pixels to `path`: PNG for `.png`, SVG for `.svg`. A PNG is
+/// drawn at twice its size and averaged down 2×2, which anti-aliases its lines and text
+/// (the bitmap backend draws neither smoothed); an SVG is smoothed by its viewer.
+fn render(path: &Path, (w, h): (u32, u32), fig: &impl Figure) -> Result<(), String> {
     check_extension(path)?;
     // The backends report a path they cannot write as a debug dump: open it here first
     // for a plain message.
     std::fs::File::create(path).map_err(|e| e.to_string())?;
     register_font();
-    let (w, h) = (1000u32, 260 * panels(tr) as u32 + 40);
     let svg = path
         .extension()
         .and_then(|e| e.to_str())
         .is_some_and(|e| e.eq_ignore_ascii_case("svg"));
     if svg {
-        return draw(
-            SVGBackend::new(path, (w, h)).into_drawing_area(),
-            1,
-            tr,
-            labels,
-        );
+        return fig.draw(SVGBackend::new(path, (w, h)).into_drawing_area(), 1);
     }
     let mut big = vec![0u8; (4 * w * h * 3) as usize];
-    draw(
+    fig.draw(
         BitMapBackend::with_buffer(&mut big, (2 * w, 2 * h)).into_drawing_area(),
         2,
-        tr,
-        labels,
     )?;
     let small = downsample_2x(&big, w as usize, h as usize);
     let mut out = BitMapBackend::new(path, (w, h));
     out.blit_bitmap((0, 0), (w, h), &small)
         .map_err(|e| e.to_string())?;
     out.present().map_err(|e| e.to_string())
+}
+
+/// Writes the figure of `tr` to `path` (PNG or SVG by the extension).
+pub fn plot(path: &Path, tr: &Trace, labels: &Labels) -> Result<(), String> {
+    let size = (1000u32, 260 * panels(tr) as u32 + 40);
+    render(path, size, &RunFigure { tr, labels })
+}
+
+/// One channel's Bode curves.
+pub struct BodeCurve {
+    /// Legend name (`y1 ← u1`, or the model's output and input names).
+    pub name: String,
+    /// Magnitude, dB.
+    pub mag_db: Vec<f64>,
+    /// Unwrapped phase, degrees.
+    pub phase_deg: Vec<f64>,
+}
+
+/// A Bode figure: the magnitude and phase panels on a log-frequency axis, with the 0 dB
+/// and −180° lines and, for a loop, its crossover frequencies marked.
+pub struct BodeFigure<'a> {
+    /// Figure title.
+    pub title: &'a str,
+    /// Frequencies, rad/s.
+    pub w: &'a [f64],
+    /// The channels.
+    pub curves: Vec<BodeCurve>,
+    /// Gain-crossover frequency (rad/s) with its label, drawn on both panels.
+    pub wcp: Option<(f64, String)>,
+    /// Phase-crossover frequency with its label.
+    pub wcg: Option<(f64, String)>,
+}
+
+impl Figure for BodeFigure<'_> {
+    fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, Shift>, k: u32) -> Result<(), String> {
+        let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
+        root.fill(&WHITE).map_err(e)?;
+        let root = root
+            .titled(self.title, ("sans-serif", (20 * k) as i32))
+            .map_err(e)?;
+        let areas = root.split_evenly((2, 1));
+        let lw: Vec<f64> = self.w.iter().map(|w| w.log10()).collect();
+        let span = (lw[0], *lw.last().unwrap_or(&lw[0]));
+        let x = XAxis {
+            desc: "frequency (rad/s)",
+            log: true,
+        };
+        let grey = RGBColor(120, 120, 120);
+        for (pi, (caption, y_desc)) in [("magnitude", "dB"), ("phase", "degrees")]
+            .into_iter()
+            .enumerate()
+        {
+            let data: Vec<&[f64]> = self
+                .curves
+                .iter()
+                .map(|c| {
+                    if pi == 0 {
+                        &c.mag_db[..]
+                    } else {
+                        &c.phase_deg[..]
+                    }
+                })
+                .collect();
+            let (lo, hi) = range(&data);
+            let mut series: Vec<Series> = self
+                .curves
+                .iter()
+                .zip(&data)
+                .enumerate()
+                .map(|(i, (c, d))| {
+                    let pts = lw.iter().copied().zip(d.iter().copied()).collect();
+                    (c.name.clone(), pts, COLOURS[i % 6], Stroke::Solid)
+                })
+                .collect();
+            let level = if pi == 0 { 0.0 } else { -180.0 };
+            if (lo..=hi).contains(&level) {
+                let name = if pi == 0 { "0 dB" } else { "-180°" };
+                series.push((
+                    name.into(),
+                    vec![(span.0, level), (span.1, level)],
+                    grey,
+                    Stroke::Dashed,
+                ));
+            }
+            for (mark, colour) in [(&self.wcp, COLOURS[1]), (&self.wcg, COLOURS[3])] {
+                let Some((wc, label)) = mark else { continue };
+                let lx = wc.log10();
+                if lx >= span.0 && lx <= span.1 {
+                    series.push((
+                        label.clone(),
+                        vec![(lx, lo), (lx, hi)],
+                        colour,
+                        Stroke::Dashed,
+                    ));
+                }
+            }
+            panel(&areas[pi], k, caption, x, y_desc, span, (lo, hi), series)?;
+        }
+        root.present().map_err(e)?;
+        Ok(())
+    }
+}
+
+/// Writes a Bode figure to `path` (PNG or SVG by the extension).
+pub fn bode_plot(path: &Path, fig: &BodeFigure) -> Result<(), String> {
+    render(path, (1000, 600), fig)
 }
 
 #[cfg(test)]

@@ -6,6 +6,7 @@ mod common;
 mod delays;
 mod design_cases;
 mod engine;
+mod freq;
 mod ident;
 mod methods;
 mod nonlinear;

@@ -1,10 +1,20 @@
 //! Structural analysis: controllability and observability matrices and ranks, PBH
-//! stabilisability and detectability, pole damping.
+//! stabilisability and detectability, pole damping; frequency response ([`freqresp`],
+//! [`bode`], [`sigma`], [`nyquist`]) and the stability margins of a loop ([`margin`],
+//! [`allmargin`], [`sensitivity_peaks`]).
 //!
 //! Rank tolerance: by default MATLAB's `rank` rule, `max(rows, cols) · eps · σ_max`, on the
 //! singular values of the matrix tested. For controllability matrices of lightly damped or
 //! badly scaled systems this rule is strict; pass an explicit tolerance when in doubt, or
 //! use the PBH tests, which work on n×(n+m) matrices instead of powers of A.
+
+mod freq;
+mod margins;
+
+pub use freq::{
+    Bode, FreqEval, FreqResponse, bode, default_frequencies, freqresp, logspace, nyquist, sigma,
+};
+pub use margins::{AllMargins, Crossing, Margins, Peaks, allmargin, margin, sensitivity_peaks};
 
 use crate::c64;
 use crate::error::{ModelError, Result};

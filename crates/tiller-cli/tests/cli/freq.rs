@@ -1,0 +1,119 @@
+//! `tiller bode` and `tiller margins`.
+
+use crate::common::{golden, tiller};
+use serde_json::Value;
+
+#[test]
+fn golden_margins() {
+    golden(
+        "margins_loop_fopdt",
+        &[
+            "margins",
+            "crates/tiller-cli/tests/data/loop_fopdt.toml",
+            "--json",
+        ],
+    );
+    golden(
+        "margins_loop_third_order",
+        &[
+            "margins",
+            "crates/tiller-cli/tests/data/loop_third_order.toml",
+            "--json",
+        ],
+    );
+}
+
+#[test]
+fn margins_closed_form_and_nulls() {
+    let r = tiller(&[
+        "margins",
+        "crates/tiller-cli/tests/data/loop_third_order.toml",
+        "--json",
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let v: Value = serde_json::from_str(&r.stdout).unwrap();
+    assert!((v["gm_db"].as_f64().unwrap() - 20.0 * 4f64.log10()).abs() < 1e-10);
+    assert!((v["wcg"].as_f64().unwrap() - 3f64.sqrt()).abs() < 1e-12);
+    assert_eq!(v["stable"], Value::Bool(true));
+    // The bench's plant alone never reaches 0 dB: no phase margin, null rather than 0.
+    let r = tiller(&["margins", "examples/bench_pid.toml", "--json"]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let v: Value = serde_json::from_str(&r.stdout).unwrap();
+    assert!(v["pm_deg"].is_null() && v["wcp"].is_null() && v["dm"].is_null());
+    // Its phase reaches −180° only at the Nyquist frequency π/Ts.
+    assert!((v["wcg"].as_f64().unwrap() - std::f64::consts::PI / 0.01).abs() < 1e-9);
+}
+
+#[test]
+fn bode_shapes() {
+    let r = tiller(&[
+        "bode",
+        "crates/tiller-cli/tests/data/loop_fopdt.toml",
+        "--points",
+        "50",
+        "--json",
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let v: Value = serde_json::from_str(&r.stdout).unwrap();
+    let w = v["w"].as_array().unwrap();
+    assert_eq!(w.len(), 50);
+    // SISO: flat arrays; the phase is −atan ω − ω in degrees (the delay exactly).
+    let ph = v["phase_deg"].as_array().unwrap();
+    for (x, p) in w.iter().zip(ph) {
+        let x = x.as_f64().unwrap();
+        assert!((p.as_f64().unwrap() + (x.atan() + x).to_degrees()).abs() < 1e-9);
+    }
+    // MIMO: outputs × inputs × points, and the singular values.
+    let r = tiller(&[
+        "bode",
+        "examples/helicopter_lqg.toml",
+        "--points",
+        "20",
+        "--json",
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let v: Value = serde_json::from_str(&r.stdout).unwrap();
+    let mag = v["mag_db"].as_array().unwrap();
+    assert_eq!(mag.len(), 2);
+    assert_eq!(mag[0].as_array().unwrap().len(), 2);
+    assert_eq!(mag[0][0].as_array().unwrap().len(), 20);
+    assert_eq!(v["sigma_db"].as_array().unwrap().len(), 2);
+    // The automatic range of a discrete model ends at π/Ts.
+    let last = v["w"].as_array().unwrap().last().unwrap().as_f64().unwrap();
+    assert!((last - std::f64::consts::PI / 0.05).abs() < 1e-9);
+}
+
+#[test]
+fn bode_plot_is_written() {
+    let dir = std::env::temp_dir().join(format!("tiller-bode-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let png = dir.join("bode.png");
+    let r = tiller(&[
+        "bode",
+        "crates/tiller-cli/tests/data/loop_third_order.toml",
+        "--plot",
+        png.to_str().unwrap(),
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert!(r.stdout.contains("gain margin 12.0412 dB"), "{}", r.stdout);
+    let bytes = std::fs::read(&png).unwrap();
+    assert_eq!(&bytes[1..4], b"PNG");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bad_frequency_input() {
+    let f = "crates/tiller-cli/tests/data/loop_third_order.toml";
+    for (args, needle) in [
+        (vec!["bode", f, "--points", "1"], "--points"),
+        (vec!["bode", f, "--wmin", "10", "--wmax", "1"], "--wmin"),
+        (vec!["bode", f, "--wmin", "-1"], "--wmin"),
+        (vec!["bode", f, "--plot", "x.jpg"], "--plot"),
+        (vec!["margins", "examples/helicopter_lqg.toml"], "SISO"),
+    ] {
+        let r = tiller(&args);
+        assert_eq!(r.code, 2, "{args:?}: {}", r.stderr);
+        assert!(r.stderr.contains(needle), "{args:?}: {}", r.stderr);
+        assert_eq!(r.stderr.lines().count(), 1, "{}", r.stderr);
+    }
+}
