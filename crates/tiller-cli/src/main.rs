@@ -116,9 +116,10 @@ enum Command {
         /// Experiment file with [expected].
         file: PathBuf,
     },
-    /// PID tuning of a [design] kind = "pid" file: a rule table (zn, cc, cc-thesis, simc,
-    /// amigo) on its [design] fopdt, or the grid search over K (s + a)^2/s, each controller
-    /// with its discrete q's and closed-loop step metrics.
+    /// PID tuning of a [design] kind = "pid" file: a rule table (zn, zn-closed, cc,
+    /// cc-thesis, simc, amigo, imc) on its [design] fopdt, the damping-ratio PI, loop
+    /// shaping (loopshape: [design] wc, pm) or the grid search over K (s + a)^2/s, each
+    /// controller with its discrete q's and closed-loop step metrics.
     Tune {
         /// File with [design] kind = "pid" (and fopdt = { k, t, l }).
         file: PathBuf,

@@ -11,8 +11,15 @@ use serde_json::{Value, json};
 use std::fmt::Write;
 use std::path::Path;
 use tiller::design::{
-    GridPoint, LoopMetrics, PidGains, damping_pi, grid_k_a, pid_step_metrics, tune_fopdt,
+    GridPoint, LoopMetrics, PidGains, damping_pi, grid_k_a, loopshape, model_step_metrics,
+    pid_step_metrics, tune_fopdt,
 };
+
+/// K e^(−Ls)/(T s + 1) as a model with its exact input delay.
+fn fopdt_plant(f: &tiller::plants::Fopdt) -> Result<tiller::lti::StateSpace, tiller::ModelError> {
+    use tiller::lti::{Domain, Tf, tf2ss};
+    tf2ss(&Tf::new(&[f.k], &[f.tau, 1.0], Domain::Continuous)?)?.with_delays(Some(vec![f.l]), None)
+}
 
 /// `tiller tune FILE [--method M]`.
 pub fn run_tune(
@@ -22,31 +29,43 @@ pub fn run_tune(
 ) -> Result<Output, CliError> {
     let doc = Doc::load(path)?;
     // The q's default to the model's sample time when it is discrete; the rules
-    // themselves read only [design] fopdt.
-    let model_ts = match crate::file::parse_model(&doc) {
-        Ok(spec) => spec.model.to_ss().ok().and_then(|s| s.ts()),
+    // themselves read only [design] fopdt; loop shaping reads the [model] without one.
+    let model = match crate::file::parse_model(&doc) {
+        Ok(spec) => Some(spec.model.to_ss()),
         Err(_) if doc.table("model")?.is_none() => None,
         Err(e) => return Err(e),
     };
+    let model_ts = model
+        .as_ref()
+        .and_then(|m| m.as_ref().ok())
+        .and_then(|s| s.ts());
     let spec = parse_pid(&doc, method, model_ts, over)?;
     let lib = |key: &str, e: tiller::DesignError| CliError::at(&doc.file, key, e);
-    let f = spec.fopdt;
     let mut json = json!({
         "method": spec.name,
-        "fopdt": {"k": f.k, "t": f.tau, "l": f.l},
+        "fopdt": spec.fopdt.map_or(Value::Null, |f| json!({"k": f.k, "t": f.tau, "l": f.l})),
         "ts": spec.ts.map_or(Value::Null, out::num),
         "evaluation": {"pade_order": spec.eval.pade_order, "ts": spec.eval.ts, "t_final": spec.eval.t_final},
     });
-    let mut text = format!(
-        "{}: FOPDT K = {}, T = {} s, L = {} s (L/T = {})\n",
-        spec.name,
-        out::fmt_num(f.k),
-        out::fmt_num(f.tau),
-        out::fmt_num(f.l),
-        out::fmt_num(f.l / f.tau)
-    );
+    let mut text = match spec.fopdt {
+        Some(f) => format!(
+            "{}: FOPDT K = {}, T = {} s, L = {} s (L/T = {})\n",
+            spec.name,
+            out::fmt_num(f.k),
+            out::fmt_num(f.tau),
+            out::fmt_num(f.l),
+            out::fmt_num(f.l / f.tau)
+        ),
+        None => format!("{}: the [model] of {}\n", spec.name, doc.file),
+    };
+    // Every method but loop shaping on the [model] has its FOPDT (parse_pid requires it).
+    let fopdt = || {
+        spec.fopdt
+            .ok_or_else(|| doc.err("design.fopdt", "missing: the plant's { k, t, l }"))
+    };
     let warnings = match &spec.method {
         Method::Rule(rule) => {
+            let f = fopdt()?;
             let t = tune_fopdt(*rule, &f).map_err(|e| lib("design.fopdt", e))?;
             if let Some((ku, pu)) = t.ultimate {
                 json["ultimate"] = json!({"ku": out::num(ku), "pu": out::num(pu)});
@@ -124,6 +143,7 @@ pub fn run_tune(
             warnings
         }
         Method::Damping { overshoot, ti } => {
+            let f = fopdt()?;
             let d = damping_pi(f.k, f.tau, *overshoot, *ti).map_err(|e| {
                 let key = match &e {
                     tiller::DesignError::Parameter { name, .. } => format!("design.{name}"),
@@ -162,12 +182,118 @@ pub fn run_tune(
             );
             warnings
         }
+        Method::LoopShape(o) => {
+            let plant = match (spec.fopdt, model) {
+                (Some(f), _) => {
+                    fopdt_plant(&f).map_err(|e| CliError::at(&doc.file, "design.fopdt", e))?
+                }
+                (None, Some(m)) => m.map_err(|e| CliError::at(&doc.file, "model", e))?,
+                (None, None) => {
+                    return Err(doc.err(
+                        "design.fopdt",
+                        "missing: loop shaping needs a plant, the [model] or fopdt = { k, t, l }",
+                    ));
+                }
+            };
+            let key = if spec.fopdt.is_some() {
+                "design.fopdt"
+            } else {
+                "model"
+            };
+            let r = loopshape(&plant, o).map_err(|e| {
+                let k = match &e {
+                    tiller::DesignError::Parameter { name, .. } => format!("design.{name}"),
+                    _ => key.into(),
+                };
+                lib(&k, e)
+            })?;
+            let _ = writeln!(
+                text,
+                "loop shaping: phase margin {} deg at {}\n\n{:<5} {:>10} {:>10} {:>10} {:>11} {:>9} {:>9} {:>7} {:>11}",
+                out::fmt_num(o.pm_deg),
+                o.wc.map_or("the default crossover".into(), |w| format!(
+                    "{} rad/s",
+                    out::fmt_num(w)
+                )),
+                "",
+                "Kc",
+                "Ti (s)",
+                "Td (s)",
+                "wc (rad/s)",
+                "PM (deg)",
+                "GM (dB)",
+                "Ms",
+                "overshoot"
+            );
+            let mut q = serde_json::Map::new();
+            let mut warnings = r.warnings.clone();
+            json["p"] = Value::Null;
+            for (name, row) in [("pi", r.pi), ("pid", r.pid)] {
+                let Some(row) = row else {
+                    json[name] = Value::Null;
+                    continue;
+                };
+                let c = row.gains;
+                let m = model_step_metrics(&plant, &c, &spec.eval).map_err(|e| lib("design", e))?;
+                if !m.stable {
+                    warnings.push(format!("the {} loop is unstable", name.to_uppercase()));
+                }
+                let mut v = controller_json(&c, &m);
+                let (kp, ki, kd) = c.parallel();
+                let opt = |x: Option<f64>| x.map_or(Value::Null, out::num);
+                for (k, x) in [
+                    ("kp", out::num(kp)),
+                    ("ki", out::num(ki)),
+                    ("kd", out::num(kd)),
+                    ("design_wc", out::num(row.design_wc)),
+                    ("wc", opt(row.wc)),
+                    ("pm", opt(row.pm_deg)),
+                    ("gm_db", opt(row.gm_db)),
+                    ("ms", out::num(row.ms)),
+                ] {
+                    v[k] = x;
+                }
+                json[name] = v;
+                if let Some(ts) = spec.ts {
+                    q.insert(
+                        name.into(),
+                        out::vec(&c.q(ts).map_err(|e| lib("design.ts", e))?),
+                    );
+                }
+                let f = |x: Option<f64>| x.map_or("-".into(), out::fmt_num);
+                let _ = writeln!(
+                    text,
+                    "{:<5} {:>10} {:>10} {:>10} {:>11} {:>9} {:>9} {:>7} {:>11}",
+                    name.to_uppercase(),
+                    out::fmt_num(c.kc),
+                    f(c.ti),
+                    f(c.td),
+                    f(row.wc),
+                    row.pm_deg.map_or("-".into(), |x| format!("{x:.2}")),
+                    row.gm_db.map_or("inf".into(), |x| format!("{x:.2}")),
+                    format!("{:.3}", row.ms),
+                    format!("{} %", out::fmt_num(m.overshoot)),
+                );
+            }
+            json["q"] = if spec.ts.is_some() {
+                Value::Object(q)
+            } else {
+                Value::Null
+            };
+            let _ = writeln!(
+                text,
+                "\nPID with Ti = 4 Td; the step's closed loop uses a Padé {} of any delay",
+                spec.eval.pade_order
+            );
+            warnings
+        }
         Method::Grid {
             k,
             a,
             specs,
             criterion,
         } => {
+            let f = fopdt()?;
             let r = grid_k_a(&f, *k, *a, specs, *criterion, &spec.eval)
                 .map_err(|e| lib("design.grid", e))?;
             json["points"] = json!(r.points);

@@ -3,7 +3,7 @@
 
 use super::{Doc, Table};
 use crate::error::CliError;
-use tiller::design::{Criterion, GridRange, LoopOptions, Rule, Specs};
+use tiller::design::{Criterion, GridRange, LoopOptions, LoopShapeOptions, Rule, Specs};
 use tiller::plants::Fopdt;
 
 /// The tuning methods `tuning =` and `tiller tune --method` accept in this version.
@@ -14,7 +14,9 @@ pub const METHODS: &[&str] = &[
     "cc-thesis",
     "simc",
     "amigo",
+    "imc",
     "damping",
+    "loopshape",
     "grid",
 ];
 
@@ -31,6 +33,8 @@ const KEYS: &[&str] = &[
     "criterion",
     "overshoot",
     "ti",
+    "wc",
+    "pm",
 ];
 
 /// A tuning method.
@@ -44,6 +48,8 @@ pub enum Method {
         /// The PI zero −1/Ti, s.
         ti: f64,
     },
+    /// Loop shaping at a crossover frequency and phase margin (MATLAB's pidtune).
+    LoopShape(LoopShapeOptions),
     /// The grid over K (s + a)²/s.
     Grid {
         /// K axis.
@@ -63,8 +69,8 @@ pub struct PidSpec {
     pub name: &'static str,
     /// The method.
     pub method: Method,
-    /// The plant K e^(−Ls)/(T s + 1).
-    pub fopdt: Fopdt,
+    /// The plant K e^(−Ls)/(T s + 1) (`None` only for loop shaping on the `[model]`).
+    pub fopdt: Option<Fopdt>,
     /// Sample time of the discrete q's (`[design] ts`, else the model's when discrete).
     pub ts: Option<f64>,
     /// How tuned controllers are evaluated (`pade_order`, `[simulation] ts`, `t_final`).
@@ -122,7 +128,22 @@ pub fn parse_pid(
             None => t.err("tuning", what),
         }
     };
-    let fopdt = parse_fopdt(&t, given == "damping")?;
+    // Loop shaping reads the [model] when there is no fopdt; every other method reads fopdt.
+    let fopdt = if given == "loopshape" && !t.has("fopdt") {
+        None
+    } else {
+        Some(parse_fopdt(&t, given == "damping")?)
+    };
+    if given != "loopshape" {
+        for k in ["wc", "pm"] {
+            if t.has(k) {
+                return Err(t.err(
+                    k,
+                    format!("is a loop-shaping key; tuning \"{given}\" does not read it"),
+                ));
+            }
+        }
+    }
     let ts = match t.sample_time("ts")? {
         Some(ts) => Some(ts),
         None => model_ts,
@@ -135,6 +156,27 @@ pub fn parse_pid(
     let eval = parse_eval(doc, pade_order)?;
     let (name, method) = if given == "grid" {
         ("grid", parse_grid(&t)?)
+    } else if given == "loopshape" {
+        let wc = t.number("wc")?;
+        if let Some(w) = wc
+            && (w.is_nan() || w <= 0.0)
+        {
+            return Err(t.err(
+                "wc",
+                format!("must be a crossover frequency > 0 rad/s, got {w}"),
+            ));
+        }
+        let pm_deg = t.number("pm")?.unwrap_or(60.0);
+        if !(pm_deg > 0.0 && pm_deg < 180.0) {
+            return Err(t.err(
+                "pm",
+                format!("must be a phase margin in (0, 180) degrees, got {pm_deg}"),
+            ));
+        }
+        (
+            "loopshape",
+            Method::LoopShape(LoopShapeOptions { wc, pm_deg }),
+        )
     } else if given == "damping" {
         let get = |k: &str, flag: Option<f64>, what: &str| -> Result<f64, CliError> {
             match flag {

@@ -104,8 +104,30 @@ fn bad_pid_files_name_the_key() {
     );
     run(
         "tune-key.toml",
+        &format!("{base}ms_maxx = 0.5\n"),
+        "design.ms_maxx: unknown key",
+    );
+    run(
+        "tune-wc-rule.toml",
         &format!("{base}wc = 0.5\n"),
-        "design.wc: unknown key",
+        "design.wc: is a loop-shaping key",
+    );
+    let shape =
+        "[design]\nkind = \"pid\"\ntuning = \"loopshape\"\nfopdt = { k = 1.0, t = 2.0, l = 0.5 }\n";
+    run(
+        "tune-pm.toml",
+        &format!("{shape}pm = 190\n"),
+        "design.pm: must be a phase margin in (0, 180)",
+    );
+    run(
+        "tune-wc.toml",
+        &format!("{shape}wc = -1\n"),
+        "design.wc: must be a crossover frequency > 0",
+    );
+    run(
+        "tune-noplant.toml",
+        "[design]\nkind = \"pid\"\ntuning = \"loopshape\"\n",
+        "design.fopdt: missing: loop shaping needs a plant",
     );
     let grid = "[design]\nkind = \"pid\"\ntuning = \"grid\"\nfopdt = { k = 1.0, t = 2.0, l = 0.5 }\n[design.grid]\nk = { from = 1.0, to = 2.0, step = 0.0 }\na = { from = 1.0, to = 2.0, step = 0.5 }\n";
     run("tune-step.toml", grid, "design.grid.k.step: must be > 0");
@@ -163,4 +185,30 @@ fn damping_tuning_places_the_pi_poles_at_the_overshoots_zeta() {
         2,
         "design.overshoot: missing",
     );
+}
+
+#[test]
+fn loopshape_reproduces_matlab_pidtune() {
+    let v = json_of(&["tune", &data("loopshape_third_order.toml"), "--json"]);
+    assert_eq!(v["method"], "loopshape");
+    assert!(v["fopdt"].is_null() && v["p"].is_null());
+    let num = |x: &serde_json::Value| x.as_f64().unwrap();
+    let pi = &v["pi"];
+    assert!((num(&pi["kp"]) - 1.14).abs() < 0.005);
+    assert!((num(&pi["ki"]) - 0.454).abs() < 0.0005);
+    assert!((num(&pi["wc"]) - 0.5205).abs() < 1e-9 && (num(&pi["pm"]) - 60.0).abs() < 1e-9);
+    assert!(num(&pi["gm_db"]) > 6.0 && num(&pi["ms"]) > 1.0);
+    assert!(pi["closed_loop"]["overshoot"].is_number());
+    let pid = &v["pid"];
+    assert!((num(&pid["td"]) * 4.0 - num(&pid["ti"])).abs() < 1e-12);
+    // The FOPDT of the bench with its exact delay, at the default crossovers; the q's at
+    // the model's Ts.
+    let v = json_of(&["tune", BENCH, "--method", "loopshape", "--json"]);
+    assert!((num(&v["pi"]["pm"]) - 60.0).abs() < 1e-9);
+    assert_eq!(v["q"]["pi"].as_array().unwrap().len(), 3);
+    // IMC with lambda = L on the bench: PI Kc = T/(2KL), Ti = T.
+    let v = json_of(&["tune", BENCH, "--method", "imc", "--json"]);
+    let want = 3.7412 / (2.0 * 0.6365 * 1.1224);
+    assert!((num(&v["pi"]["kc"]) - want).abs() < 1e-12);
+    assert_eq!(num(&v["pi"]["ti"]), 3.7412);
 }

@@ -418,7 +418,11 @@ pub fn default_frequencies(sys: &StateSpace, points: usize) -> Vec<f64> {
 }
 
 pub(crate) fn default_range(sys: &StateSpace) -> (f64, f64) {
-    let f = features(sys);
+    range_of(&features(sys), sys.domain())
+}
+
+/// The automatic range of a model whose dynamics are at the frequencies `f`.
+pub(crate) fn range_of(f: &[f64], domain: Domain) -> (f64, f64) {
     let (fmin, fmax) = if f.is_empty() {
         (1.0, 1.0)
     } else {
@@ -429,7 +433,7 @@ pub(crate) fn default_range(sys: &StateSpace) -> (f64, f64) {
     };
     let mut lo = 10f64.powf(fmin.log10().floor() - 1.0);
     let mut hi = 10f64.powf(fmax.log10().ceil() + 1.0);
-    if let Domain::Discrete(ts) = sys.domain() {
+    if let Domain::Discrete(ts) = domain {
         hi = core::f64::consts::PI / ts;
         if lo >= hi / 10.0 {
             lo = hi / 1000.0;

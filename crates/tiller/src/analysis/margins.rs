@@ -14,10 +14,10 @@
 //! the loop's dynamics, gain crossovers and 1/τ (`AllMargins::searched_to`), and polished
 //! the same way.
 
-use super::freq::{features, logspace, wrap_pi};
+use super::freq::{logspace, wrap_pi};
 use crate::c64;
 use crate::error::{ModelError, Result};
-use crate::lti::{Domain, FeedbackSign, Poly, StateSpace, absorb_delay, feedback, ss2tf};
+use crate::lti::{Domain, FeedbackSign, Poly, StateSpace, Tf, absorb_delay, feedback, ss2tf};
 use faer::Mat;
 
 /// One crossing: its frequency (rad/s) and the margin there.
@@ -104,13 +104,60 @@ impl Loop {
             });
         }
         let g = ss2tf(&sys.without_delays())?;
-        let tf = g.get(0, 0);
+        Loop::from_tf(g.get(0, 0), sys.io_delay()[(0, 0)])
+    }
+
+    fn from_tf(tf: &Tf, delay: f64) -> Result<Self> {
+        let whole = !tf.domain().is_discrete() || delay.fract() == 0.0;
+        if !(delay.is_finite() && delay >= 0.0 && whole) {
+            return Err(ModelError::BadDelay {
+                what: "loop delay",
+                index: 0,
+                value: delay,
+                why: "must be finite, >= 0, and whole samples for a discrete loop",
+            });
+        }
         Ok(Loop {
             num: tf.num().clone(),
             den: tf.den().clone(),
-            delay: sys.io_delay()[(0, 0)],
-            domain: sys.domain(),
+            delay,
+            domain: tf.domain(),
         })
+    }
+
+    /// The natural frequencies of the loop's poles and zeros (away from the origin), and
+    /// 1/τ of a continuous delay: where its dynamics are.
+    fn features(&self) -> Result<Vec<f64>> {
+        let map = |z: c64| match self.domain {
+            Domain::Continuous => z.norm(),
+            Domain::Discrete(ts) => z.ln().norm() / ts,
+        };
+        let mut f: Vec<f64> = self.den.roots()?.into_iter().map(map).collect();
+        if !self.num.is_zero() {
+            f.extend(self.num.roots()?.into_iter().map(map));
+        }
+        if self.domain == Domain::Continuous && self.delay > 0.0 {
+            f.push(1.0 / self.delay);
+        }
+        f.retain(|&x| x.is_finite() && x > 1e-12);
+        Ok(f)
+    }
+
+    /// Stability of the unity-feedback loop from its characteristic polynomial D + N
+    /// (D z^d + N with a discrete delay); `None` with a continuous delay.
+    fn stable(&self) -> Result<Option<bool>> {
+        if self.domain == Domain::Continuous && self.delay > 0.0 {
+            return Ok(None);
+        }
+        let mut e = self.den.coeffs().to_vec();
+        e.extend(std::iter::repeat_n(0.0, self.delay as usize));
+        let ch = Poly::from_vec(e).add(&self.num);
+        if ch.is_zero() || ch.degree() == 0 {
+            return Ok(if ch.is_zero() { None } else { Some(true) });
+        }
+        Ok(Some(
+            ch.roots()?.iter().all(|&z| self.domain.is_stable_pole(z)),
+        ))
     }
 
     fn point(&self, w: f64) -> c64 {
@@ -315,10 +362,36 @@ fn dedup(v: &mut Vec<f64>) {
 /// # Ok::<(), tiller::ModelError>(())
 /// ```
 pub fn allmargin(l: &StateSpace) -> Result<AllMargins> {
-    let lp = Loop::new(l, "margins")?;
+    all_of(&Loop::new(l, "margins")?, closed_loop_stable(l)?)
+}
+
+/// [`allmargin`] of the loop `l` e^(−s·delay) (z^(−delay) when discrete) given as a
+/// transfer function, which may be improper (an ideal PID times a plant). Stability is
+/// then that of the characteristic polynomial D + N: only the modes the transfer function
+/// shows.
+///
+/// ```
+/// use tiller::analysis::allmargin_tf;
+/// use tiller::lti::{Domain, Tf};
+/// // An ideal PD (s + 1) on 1/s²: L = (s + 1)/s², |L| = 1 at ω² = (1 + √5)/2.
+/// let l = Tf::new(&[1.0, 1.0], &[1.0, 0.0, 0.0], Domain::Continuous)?;
+/// let m = allmargin_tf(&l, 0.0)?;
+/// let wc = ((1.0 + 5f64.sqrt()) / 2.0).sqrt();
+/// assert!((m.phase[0].w - wc).abs() < 1e-12);
+/// assert!((m.phase[0].margin - wc.atan().to_degrees()).abs() < 1e-9);
+/// assert_eq!(m.stable, Some(true));
+/// # Ok::<(), tiller::ModelError>(())
+/// ```
+pub fn allmargin_tf(l: &Tf, delay: f64) -> Result<AllMargins> {
+    let lp = Loop::from_tf(l, delay)?;
+    let stable = lp.stable()?;
+    all_of(&lp, stable)
+}
+
+fn all_of(lp: &Loop, stable: Option<bool>) -> Result<AllMargins> {
     let top = lp.nyquist();
     let mag = |w: f64| lp.at(w).norm().ln();
-    let feats = features(l);
+    let feats = lp.features()?;
     let w0 = if feats.is_empty() {
         1.0
     } else {
@@ -391,7 +464,7 @@ pub fn allmargin(l: &StateSpace) -> Result<AllMargins> {
             .copied()
             .fold(1.0 / lp.delay, f64::max);
         searched_to = 10.0 * fastest;
-        wg.extend(delay_phase_crossings(&lp, searched_to, &feats));
+        wg.extend(delay_phase_crossings(lp, searched_to, &feats));
     }
     wg.retain(|&w| lp.at(w).re < 0.0);
     dedup(&mut wg);
@@ -436,7 +509,7 @@ pub fn allmargin(l: &StateSpace) -> Result<AllMargins> {
         gain,
         phase,
         delay,
-        stable: closed_loop_stable(l)?,
+        stable,
         searched_to,
     })
 }
@@ -503,7 +576,15 @@ fn closed_loop_stable(l: &StateSpace) -> Result<Option<bool>> {
 /// # Ok::<(), tiller::ModelError>(())
 /// ```
 pub fn margin(l: &StateSpace) -> Result<Margins> {
-    let all = allmargin(l)?;
+    Ok(pick(&allmargin(l)?))
+}
+
+/// [`margin`] of a loop given as a transfer function and its delay (see [`allmargin_tf`]).
+pub fn margin_tf(l: &Tf, delay: f64) -> Result<Margins> {
+    Ok(pick(&allmargin_tf(l, delay)?))
+}
+
+fn pick(all: &AllMargins) -> Margins {
     let g = all
         .gain
         .iter()
@@ -516,7 +597,7 @@ pub fn margin(l: &StateSpace) -> Result<Margins> {
         .delay
         .iter()
         .min_by(|a, b| a.margin.total_cmp(&b.margin));
-    Ok(Margins {
+    Margins {
         gm: g.map(|c| c.margin),
         gm_db: g.map(|c| 20.0 * c.margin.log10()),
         wcg: g.map(|c| c.w),
@@ -525,7 +606,7 @@ pub fn margin(l: &StateSpace) -> Result<Margins> {
         dm: d.map(|c| c.margin),
         wdm: d.map(|c| c.w),
         stable: all.stable,
-    })
+    }
 }
 
 /// The peaks Ms of |S| = |1/(1 + L)| and Mt of |T| = |L/(1 + L)| over ω ≥ 0 (up to π/Ts
@@ -543,9 +624,17 @@ pub fn margin(l: &StateSpace) -> Result<Margins> {
 /// # Ok::<(), tiller::ModelError>(())
 /// ```
 pub fn sensitivity_peaks(l: &StateSpace) -> Result<Peaks> {
-    let lp = Loop::new(l, "sensitivity peaks")?;
-    let feats = features(l);
-    let (lo, hi) = super::freq::default_range(l);
+    peaks_of(&Loop::new(l, "sensitivity peaks")?)
+}
+
+/// [`sensitivity_peaks`] of a loop given as a transfer function and its delay.
+pub fn sensitivity_peaks_tf(l: &Tf, delay: f64) -> Result<Peaks> {
+    peaks_of(&Loop::from_tf(l, delay)?)
+}
+
+fn peaks_of(lp: &Loop) -> Result<Peaks> {
+    let feats = lp.features()?;
+    let (lo, hi) = super::freq::range_of(&feats, lp.domain);
     let (lo, hi) = match lp.domain {
         Domain::Continuous => (lo / 100.0, hi * 100.0),
         Domain::Discrete(_) => (lo / 100.0, lp.nyquist()),

@@ -14,7 +14,10 @@ mod margins;
 pub use freq::{
     Bode, FreqEval, FreqResponse, bode, default_frequencies, freqresp, logspace, nyquist, sigma,
 };
-pub use margins::{AllMargins, Crossing, Margins, Peaks, allmargin, margin, sensitivity_peaks};
+pub use margins::{
+    AllMargins, Crossing, Margins, Peaks, allmargin, allmargin_tf, margin, margin_tf,
+    sensitivity_peaks, sensitivity_peaks_tf,
+};
 
 use crate::c64;
 use crate::error::{ModelError, Result};

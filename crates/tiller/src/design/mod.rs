@@ -14,9 +14,10 @@ pub use kalman::{Kalman, dlqe, lqe};
 pub use lq::{Lq, dlqr, dlqr_with, lqr, lqr_sys, lqr_with};
 pub use lqg::{LqgDesign, lqg_velocity};
 pub use pid::{
-    Criterion, DampingPi, GridPoint, GridRange, GridResult, LoopMetrics, LoopOptions,
-    MAX_LOOP_SAMPLES, PidGains, Rule, RuleTuning, Specs, damping_pi, grid_k_a, pid_step_metrics,
-    tune_fopdt, ultimate_fopdt, zeta_from_overshoot, ziegler_nichols_closed,
+    Criterion, DEFAULT_PI_PHASE_DEG, DEFAULT_PID_PHASE_DEG, DampingPi, GridPoint, GridRange,
+    GridResult, LoopMetrics, LoopOptions, LoopShape, LoopShapeOptions, MAX_LOOP_SAMPLES, PidGains,
+    Rule, RuleTuning, ShapedPid, Specs, damping_pi, grid_k_a, loopshape, model_step_metrics,
+    pid_step_metrics, tune_fopdt, ultimate_fopdt, zeta_from_overshoot, ziegler_nichols_closed,
 };
 pub use runtime::Runtime;
 pub use tracking::{Dlqti, Lqi, dlqt_i, lqi};

@@ -67,6 +67,10 @@ pub enum DesignError {
         /// What it must be.
         need: &'static str,
     },
+    /// A specification the plant cannot meet with the controller structure asked for
+    /// (a loop-shaping target whose phase no PI or PID can supply, ...), with the reason.
+    #[error("{0}")]
+    Unreachable(String),
     /// An error of the Riccati equation (or its data) underneath.
     #[error(transparent)]
     Riccati(#[from] RiccatiError),

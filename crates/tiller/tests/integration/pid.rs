@@ -128,6 +128,26 @@ fn simc_and_amigo() {
         1e-12,
         "amigo PID",
     );
+    // IMC with λ = L = 1: PI Kc = 5/(2·2) = 1.25, Ti = 5; PID Kc = 11/(2·3), Ti = 5.5,
+    // Td = 5/11.
+    let imc = tune_fopdt(Rule::Imc, &g).unwrap();
+    assert!(imc.p.is_none());
+    close(flat(imc.pi), [1.25, 5.0, NONE], 1e-12, "imc PI");
+    close(
+        flat(imc.pid),
+        [11.0 / 6.0, 5.5, 5.0 / 11.0],
+        1e-12,
+        "imc PID",
+    );
+    // The IMC PID cancels the Padé plant's poles: the loop is (1 − Ls/2)/((λ + L/2) s) and
+    // the closed loop (1 − Ls/2)/(λs + 1), which undershoots but never overshoots.
+    let m = tiller::design::pid_step_metrics(
+        &g,
+        &imc.pid.unwrap(),
+        &tiller::design::LoopOptions::default(),
+    )
+    .unwrap();
+    assert!(m.stable && m.overshoot < 1e-9, "{m:?}");
 }
 
 #[test]
@@ -435,4 +455,104 @@ fn ultimate_gain_and_period_of_the_exact_delay() {
             ..
         }
     ));
+}
+
+mod loop_shaping {
+    use tiller::analysis::margin_tf;
+    use tiller::design::{LoopShapeOptions, loopshape};
+    use tiller::lti::{Domain, StateSpace, Tf, tf2ss};
+
+    fn third_order() -> StateSpace {
+        tf2ss(&Tf::new(&[1.0], &[1.0, 3.0, 3.0, 1.0], Domain::Continuous).unwrap()).unwrap()
+    }
+
+    #[test]
+    fn matlab_pidtune_pi_on_a_third_order_lag() {
+        // MATLAB's pidtune documentation: 1/(s + 1)³, PI at 0.5205 rad/s, PM 60°:
+        // Kp = 1.14, Ki = 0.454 (printed to three digits).
+        let o = LoopShapeOptions {
+            wc: Some(0.5205),
+            pm_deg: 60.0,
+        };
+        let r = loopshape(&third_order(), &o).unwrap();
+        let pi = r.pi.unwrap();
+        let (kp, ki, kd) = pi.gains.parallel();
+        assert!((kp - 1.14).abs() < 0.005, "{kp}");
+        assert!((ki - 0.454).abs() < 0.0005, "{ki}");
+        assert_eq!(kd, 0.0);
+        // The loop achieves exactly the target.
+        assert!((pi.wc.unwrap() - 0.5205).abs() < 1e-9);
+        assert!((pi.pm_deg.unwrap() - 60.0).abs() < 1e-9);
+        assert!(pi.ms > 1.0 && pi.gm_db.unwrap() > 6.0);
+        // The PID row (Ti = 4 Td) meets the same target.
+        let pid = r.pid.unwrap();
+        assert_eq!(pid.gains.td.unwrap() * 4.0, pid.gains.ti.unwrap());
+        assert!((pid.pm_deg.unwrap() - 60.0).abs() < 1e-9);
+        assert!((pid.wc.unwrap() - 0.5205).abs() < 1e-9);
+        assert!(r.warnings.is_empty(), "{:?}", r.warnings);
+    }
+
+    #[test]
+    fn default_crossover_is_where_the_controller_spends_its_phase() {
+        // PI: the plant's phase at ωc is −180° + 60° + 30° = −90°: 3 atan ωc = 90°.
+        let r = loopshape(&third_order(), &LoopShapeOptions::default()).unwrap();
+        let pi = r.pi.unwrap();
+        assert!((pi.design_wc - (30f64).to_radians().tan()).abs() < 1e-9);
+        // Ti = √3/ωc.
+        assert!((pi.gains.ti.unwrap() * pi.design_wc - 3f64.sqrt()).abs() < 1e-9);
+        // PID: −120°, 3 atan ωc = 120°, and Ti = 2/ωc.
+        let pid = r.pid.unwrap();
+        assert!((pid.design_wc - (40f64).to_radians().tan()).abs() < 1e-9);
+        assert!((pid.gains.ti.unwrap() * pid.design_wc - 2.0).abs() < 1e-9);
+        assert!(pid.design_wc > pi.design_wc);
+    }
+
+    #[test]
+    fn exact_delay_and_unreachable_targets() {
+        let g = tf2ss(&Tf::new(&[1.0], &[1.0, 1.0], Domain::Continuous).unwrap())
+            .unwrap()
+            .with_delays(Some(vec![1.0]), None)
+            .unwrap();
+        let o = LoopShapeOptions {
+            wc: Some(0.5),
+            pm_deg: 45.0,
+        };
+        let r = loopshape(&g, &o).unwrap();
+        let plant = Tf::new(&[1.0], &[1.0, 1.0], Domain::Continuous).unwrap();
+        for row in [r.pi.unwrap(), r.pid.unwrap()] {
+            let l = row.gains.tf().unwrap().series(&plant).unwrap();
+            let m = margin_tf(&l, 1.0).unwrap();
+            assert!((m.pm_deg.unwrap() - 45.0).abs() < 1e-9 && (m.wcp.unwrap() - 0.5).abs() < 1e-9);
+        }
+        // 1/(s + 1) at 10 rad/s has phase −84.3°: a 100° margin needs +4.3° of lead, which
+        // a PI cannot give (warned, no row) but a PID can.
+        let g = tf2ss(&Tf::new(&[1.0], &[1.0, 1.0], Domain::Continuous).unwrap()).unwrap();
+        let r = loopshape(
+            &g,
+            &LoopShapeOptions {
+                wc: Some(10.0),
+                pm_deg: 100.0,
+            },
+        )
+        .unwrap();
+        assert!(r.pi.is_none() && r.pid.is_some());
+        assert!(r.warnings[0].contains("PI at wc = 10"), "{:?}", r.warnings);
+        // A first-order plant never reaches the default crossovers' −90° and −120°.
+        let e = loopshape(&g, &LoopShapeOptions::default())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("never reaches -90°") && e.contains("give wc"),
+            "{e}"
+        );
+        // Bad requests.
+        let bad = LoopShapeOptions {
+            wc: Some(1.0),
+            pm_deg: 190.0,
+        };
+        assert!(loopshape(&g, &bad).unwrap_err().to_string().contains("pm"));
+        let gd = tiller::discretize::c2d(&g, 0.1, tiller::discretize::Method::Zoh).unwrap();
+        let e = loopshape(&gd, &LoopShapeOptions::default()).unwrap_err();
+        assert!(e.to_string().contains("continuous"), "{e}");
+    }
 }
