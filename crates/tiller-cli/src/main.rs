@@ -157,6 +157,21 @@ enum Command {
         /// Model file: the open loop.
         file: PathBuf,
     },
+    /// A decoupler for a two-input two-output pair of the [model] (simplified, ideal or
+    /// inverted), the decoupled loops Q = G D and the steady-state relative gain array.
+    Decouple {
+        /// Model file.
+        file: PathBuf,
+        /// simplified, ideal or inverted.
+        #[arg(long, default_value = "simplified")]
+        method: String,
+        /// The pair's outputs i,j (1-based), with --inputs, to pick it from a larger model.
+        #[arg(long)]
+        outputs: Option<String>,
+        /// The pair's inputs i,j (1-based).
+        #[arg(long)]
+        inputs: Option<String>,
+    },
     /// A pseudo-random binary sequence (maximum-length shift register) to excite a plant:
     /// the CSV `k,u` on stdout, or to --csv.
     Prbs {
@@ -322,6 +337,12 @@ fn run(cli: &Cli) -> Result<Output, CliError> {
             plot.as_deref(),
         ),
         Command::Margins { file } => cmd::freq::run_margins(file),
+        Command::Decouple {
+            file,
+            method,
+            outputs,
+            inputs,
+        } => cmd::decouple::run(file, method, outputs.as_deref(), inputs.as_deref()),
         Command::Prbs {
             order,
             amplitude,

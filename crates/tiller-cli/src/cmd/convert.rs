@@ -55,7 +55,7 @@ fn render(model: &Model, method: Option<Method>) -> Output {
     }
 }
 
-fn tf_json(g: &TfMatrix) -> Value {
+pub(crate) fn tf_json(g: &TfMatrix) -> Value {
     json!({ "num": out::grid(&g.nums()), "den": out::grid(&g.dens()), "ts": ts_json(g.domain()) })
 }
 

@@ -117,3 +117,68 @@ fn bad_frequency_input() {
         assert_eq!(r.stderr.lines().count(), 1, "{}", r.stderr);
     }
 }
+
+#[test]
+fn decouple_the_usv_pair() {
+    let f = "crates/tiller-cli/tests/data/usv_full_continuous.toml";
+    golden(
+        "decouple_usv_simplified",
+        &[
+            "decouple",
+            f,
+            "--outputs",
+            "2,3",
+            "--inputs",
+            "2,3",
+            "--json",
+        ],
+    );
+    let r = tiller(&[
+        "decouple",
+        f,
+        "--outputs",
+        "2,3",
+        "--inputs",
+        "2,3",
+        "--json",
+    ]);
+    let v: Value = serde_json::from_str(&r.stdout).unwrap();
+    assert_eq!(v["outputs"], serde_json::json!(["v", "r"]));
+    // q11 = 1/(35.2 s + 6) in monic form: 0.028409/(s + 0.170455).
+    let num = v["q"]["num"][0][0][0].as_f64().unwrap();
+    let den = v["q"]["den"][0][0].as_array().unwrap();
+    assert!(
+        (num - 1.0 / 35.2).abs() < 1e-12 && (den[1].as_f64().unwrap() - 6.0 / 35.2).abs() < 1e-12
+    );
+    assert!(v["feedback"].is_null());
+    let r = tiller(&[
+        "decouple",
+        f,
+        "--outputs",
+        "2,3",
+        "--inputs",
+        "2,3",
+        "--method",
+        "inverted",
+        "--json",
+    ]);
+    let v: Value = serde_json::from_str(&r.stdout).unwrap();
+    assert!(v["feedback"]["d12"]["num"].is_array());
+    for (args, needle) in [
+        (vec!["decouple", f], "model: is 3x3"),
+        (
+            vec!["decouple", f, "--outputs", "2,2", "--inputs", "2,3"],
+            "--outputs",
+        ),
+        (
+            vec!["decouple", f, "--outputs", "2,4", "--inputs", "2,3"],
+            "within 1..=3",
+        ),
+        (vec!["decouple", f, "--outputs", "2,3"], "go together"),
+        (vec!["decouple", f, "--method", "full"], "--method"),
+    ] {
+        let r = tiller(&args);
+        assert_eq!(r.code, 2, "{args:?}: {}", r.stderr);
+        assert!(r.stderr.contains(needle), "{args:?}: {}", r.stderr);
+    }
+}

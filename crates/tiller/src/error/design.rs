@@ -67,6 +67,18 @@ pub enum DesignError {
         /// What it must be.
         need: &'static str,
     },
+    /// A design for a model of another shape (a TITO decoupler given a 3×3 model).
+    #[error("{what} needs a {need} model; this one is {p}x{m}")]
+    Shape {
+        /// The design.
+        what: &'static str,
+        /// The shape it needs.
+        need: &'static str,
+        /// Outputs.
+        p: usize,
+        /// Inputs.
+        m: usize,
+    },
     /// A specification the plant cannot meet with the controller structure asked for
     /// (a loop-shaping target whose phase no PI or PID can supply, ...), with the reason.
     #[error("{0}")]

@@ -130,6 +130,107 @@ impl Tf {
         }
         Tf::from_polys(num, den, self.domain)
     }
+    /// `self / other`; an error when `other` is identically zero.
+    ///
+    /// ```
+    /// use tiller::lti::{Domain, Tf};
+    /// let a = Tf::new(&[1.0], &[1.0, 1.0], Domain::Continuous)?;
+    /// let q = a.div(&a)?.minreal(None)?;
+    /// assert!((q.dcgain()? - 1.0).abs() < 1e-15 && q.den().degree() == 0);
+    /// # Ok::<(), tiller::ModelError>(())
+    /// ```
+    pub fn div(&self, other: &Tf) -> Result<Tf> {
+        self.domain.check_same(&other.domain)?;
+        if other.num.is_zero() {
+            return Err(ModelError::Singular(
+                "division by a transfer function that is identically zero".into(),
+            ));
+        }
+        Tf::from_polys(
+            self.num.mul(&other.den),
+            self.den.mul(&other.num),
+            self.domain,
+        )
+    }
+
+    /// `k · self`.
+    pub fn scale(&self, k: f64) -> Tf {
+        Tf {
+            num: self.num.scale(k),
+            den: self.den.clone(),
+            domain: self.domain,
+        }
+    }
+
+    /// The transfer function with every pole that is also a zero cancelled (MATLAB's
+    /// `minreal` on a transfer function). A pole p cancels when the numerator vanishes
+    /// there to roundoff, |N(p)| ≤ tol·Σ|n_k||p|^k (tol defaulting to √eps, MATLAB's),
+    /// and N is then deflated by (x − p), or by the real quadratic of a complex pair.
+    /// Testing the residual rather than the distance between roots keeps the test sound
+    /// where roots are ill-conditioned (a difference of products whose exact result is low
+    /// order). The result has a monic denominator; a zero numerator becomes 0/1.
+    ///
+    /// ```
+    /// use tiller::lti::{Domain, Tf};
+    /// // (s + 1)(s + 2)/((s + 1)(s + 3)) = (s + 2)/(s + 3).
+    /// let g = Tf::new(&[1.0, 3.0, 2.0], &[1.0, 4.0, 3.0], Domain::Continuous)?.minreal(None)?;
+    /// assert_eq!((g.num().coeffs().len(), g.den().coeffs().len()), (2, 2));
+    /// assert!((g.num().coeffs()[1] - 2.0).abs() < 1e-12 && (g.den().coeffs()[1] - 3.0).abs() < 1e-12);
+    /// # Ok::<(), tiller::ModelError>(())
+    /// ```
+    pub fn minreal(&self, tol: Option<f64>) -> Result<Tf> {
+        let tol = tol.unwrap_or(f64::EPSILON.sqrt());
+        let lead_d = self.den.coeffs()[0];
+        if self.num.is_zero() {
+            return Tf::from_polys(Poly::constant(0.0), Poly::constant(1.0), self.domain);
+        }
+        let mut num: Vec<f64> = self.num.coeffs().iter().map(|c| c / lead_d).collect();
+        let mut poles = self.den.roots()?;
+        let mut kept = Vec::with_capacity(poles.len());
+        // Complex poles are visited once per conjugate pair (the upper one). A pair whose
+        // imaginary part is within 1e-6 of its modulus is a double real pole split by
+        // roundoff (the companion matrix splits a double root by about √eps): it is
+        // visited as two real poles, so a numerator with that root once cancels one.
+        let mut list = Vec::with_capacity(poles.len());
+        for p in poles.drain(..) {
+            if p.im.abs() <= 1e-6 * p.norm() {
+                if p.im >= 0.0 {
+                    let r = c64::new(p.re, 0.0);
+                    list.push(r);
+                    if p.im != 0.0 {
+                        list.push(r);
+                    }
+                }
+            } else if p.im > 0.0 {
+                list.push(p);
+            }
+        }
+        for p in list {
+            let n = Poly::from_vec(num.clone());
+            let scale: f64 = n
+                .coeffs()
+                .iter()
+                .rev()
+                .enumerate()
+                .map(|(k, c)| c.abs() * p.norm().powi(k as i32))
+                .sum();
+            let complex = p.im != 0.0;
+            if n.degree() >= if complex { 2 } else { 1 } && n.eval(p).norm() <= tol * scale {
+                num = if complex {
+                    deflate2(&num, -2.0 * p.re, p.norm_sqr())
+                } else {
+                    deflate1(&num, p.re)
+                };
+            } else {
+                kept.push(p);
+                if complex {
+                    kept.push(p.conj());
+                }
+            }
+        }
+        Tf::from_polys(Poly::from_vec(num), Poly::from_roots(&kept), self.domain)
+    }
+
     /// Normalises the denominator to be monic.
     pub fn normalized(&self) -> Tf {
         let k = self.den.coeffs()[0];
@@ -239,4 +340,32 @@ impl TfMatrix {
             .map(|r| r.iter().map(|t| t.den.coeffs().to_vec()).collect())
             .collect()
     }
+}
+
+/// The quotient of c (descending) by (x − r), remainder dropped.
+fn deflate1(c: &[f64], r: f64) -> Vec<f64> {
+    let mut q = Vec::with_capacity(c.len() - 1);
+    let mut acc = 0.0;
+    for &x in &c[..c.len() - 1] {
+        acc = acc * r + x;
+        q.push(acc);
+    }
+    q
+}
+
+/// The quotient of c (descending) by x² + b x + k, remainder dropped.
+fn deflate2(c: &[f64], b: f64, k: f64) -> Vec<f64> {
+    let n = c.len() - 2;
+    let mut q = vec![0.0; n];
+    for i in 0..n {
+        let mut v = c[i];
+        if i >= 1 {
+            v -= b * q[i - 1];
+        }
+        if i >= 2 {
+            v -= k * q[i - 2];
+        }
+        q[i] = v;
+    }
+    q
 }

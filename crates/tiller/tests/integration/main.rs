@@ -3,6 +3,7 @@
 
 mod cases;
 mod common;
+mod decouple;
 mod delays;
 mod design_cases;
 mod engine;
