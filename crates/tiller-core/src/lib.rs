@@ -33,7 +33,7 @@ pub use layout::{Columns, dot, gemv, gemv_fixed, gemv_inline};
 pub use lqg::{BadBlock, Lqg};
 pub use lqg_fixed::LqgFixed;
 pub use lqi::Lqi;
-pub use pid::{IncrementalPi, IncrementalPid};
+pub use pid::{AntiWindup, IncrementalPi, IncrementalPid, Pid, PidParams};
 pub use real::Real;
 pub use state_feedback::{StateFeedback, StateFeedbackBuf};
 

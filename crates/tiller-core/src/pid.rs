@@ -221,3 +221,230 @@ impl<R: Real> IncrementalPi<R> {
 }
 
 siso_controller!(IncrementalPi);
+
+/// How a [`Pid`] with output limits keeps its integral from winding up.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum AntiWindup<R: Real> {
+    /// None: the integral keeps integrating while u is saturated.
+    None,
+    /// Conditional integration: the integral is frozen at a sample where u is saturated
+    /// and the integral's increment would push further into the limit.
+    Clamping,
+    /// Back-calculation with tracking time Tt > 0 (s): the integral also integrates
+    /// (u − v)/Tt, the difference between the limited and the unlimited output.
+    BackCalculation {
+        /// Tracking time Tt, s (Åström–Hägglund suggest √(Ti Td), or Ti/2 for a PI).
+        tt: R,
+    },
+}
+
+/// The parameters of a positional [`Pid`]: the ISA form with set-point weights and a
+/// filtered derivative,
+/// U = Kc [ (b R − Y) + (R − Y)/(Ti s) + Td s (c R − Y)/(1 + s Td/N) ].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PidParams<R: Real> {
+    /// Proportional gain Kc.
+    pub kc: R,
+    /// Integral time Ti, s; `None` without integral action.
+    pub ti: Option<R>,
+    /// Derivative time Td, s (0 without derivative action).
+    pub td: R,
+    /// Derivative filter N: the filter's time constant is Td/N (typically 5–20); `None`
+    /// for an unfiltered derivative.
+    pub n: Option<R>,
+    /// Set-point weight of the proportional term (1: error feedback; 0: proportional
+    /// action on the measurement only, no kick on a set-point step).
+    pub b: R,
+    /// Set-point weight of the derivative term (0, the usual choice: derivative on the
+    /// measurement).
+    pub c: R,
+    /// Sample time h, s.
+    pub h: R,
+}
+
+impl<R: Real> PidParams<R> {
+    /// An unfiltered PID on the error (b = c = 1) at sample time `h`.
+    pub fn ideal(kc: R, ti: Option<R>, td: R, h: R) -> Self {
+        PidParams {
+            kc,
+            ti,
+            td,
+            n: None,
+            b: R::ONE,
+            c: R::ONE,
+            h,
+        }
+    }
+}
+
+/// The positional PID of Åström and Hägglund's computer implementation ("Advanced PID
+/// Control", 2006, §13): with e = r − y,
+/// - P(k) = Kc (b r(k) − y(k));
+/// - D(k) = ad D(k−1) + bd (ed(k) − ed(k−1)), ed = c r − y, ad = Td/(Td + N h),
+///   bd = Kc N ad (backward difference of the filtered derivative; ad = 0, bd = Kc Td/h
+///   without a filter);
+/// - v(k) = P(k) + I(k) + D(k), u(k) = v(k) clamped to the limits;
+/// - I(k+1) = I(k) + Kc h/Ti · e(k) (forward difference), plus (h/Tt)(u(k) − v(k)) with
+///   back-calculation, or not at all at a saturated sample that would wind further with
+///   clamping ([`AntiWindup`]).
+///
+/// The first sample after a reset takes ed(k−1) = ed(k) (no derivative kick).
+/// [`Pid::set_params`] is bumpless: I absorbs the change of the proportional term at the
+/// last (r, y). [`Pid::reset_to`] starts the next sample at u = u0 (a manual-to-automatic
+/// switch without a bump).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Pid<R: Real> {
+    p: PidParams<R>,
+    bi: R,
+    ad: R,
+    bd: R,
+    lo: Option<R>,
+    hi: Option<R>,
+    aw: AntiWindup<R>,
+    ar: R,
+    i: R,
+    d: R,
+    ed1: Option<R>,
+    last: Option<(R, R)>,
+    start_at: Option<R>,
+}
+
+impl<R: Real> Pid<R> {
+    /// A PID with zero memory and no limits; `None` unless h > 0, Ti > 0 (when given),
+    /// Td ≥ 0 and N > 0 (when given).
+    pub fn new(p: PidParams<R>) -> Option<Self> {
+        let (bi, ad, bd) = Self::coefficients(&p)?;
+        Some(Pid {
+            p,
+            bi,
+            ad,
+            bd,
+            lo: None,
+            hi: None,
+            aw: AntiWindup::None,
+            ar: R::ZERO,
+            i: R::ZERO,
+            d: R::ZERO,
+            ed1: None,
+            last: None,
+            start_at: None,
+        })
+    }
+
+    fn coefficients(p: &PidParams<R>) -> Option<(R, R, R)> {
+        let ok_ti = p.ti.is_none_or(|ti| ti > R::ZERO);
+        let ok_n = p.n.is_none_or(|n| n > R::ZERO);
+        if !(p.h > R::ZERO && ok_ti && ok_n && p.td >= R::ZERO) {
+            return None;
+        }
+        let bi = p.ti.map_or(R::ZERO, |ti| p.kc * p.h / ti);
+        let (ad, bd) = match p.n {
+            Some(n) if p.td > R::ZERO => {
+                let ad = p.td / (p.td + n * p.h);
+                (ad, p.kc * n * ad)
+            }
+            _ => (R::ZERO, p.kc * p.td / p.h),
+        };
+        Some((bi, ad, bd))
+    }
+
+    /// The same controller with output limits [lo, hi] and an anti-windup scheme; `None`
+    /// unless lo ≤ hi and (back-calculation) Tt > 0.
+    pub fn with_limits(mut self, lo: R, hi: R, aw: AntiWindup<R>) -> Option<Self> {
+        if lo > hi {
+            return None;
+        }
+        self.ar = match aw {
+            AntiWindup::BackCalculation { tt } if tt > R::ZERO => self.p.h / tt,
+            AntiWindup::BackCalculation { .. } => return None,
+            _ => R::ZERO,
+        };
+        self.lo = Some(lo);
+        self.hi = Some(hi);
+        self.aw = aw;
+        Some(self)
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> PidParams<R> {
+        self.p
+    }
+
+    /// The integral state I(k) (the part of u the integral carries).
+    pub fn integral(&self) -> R {
+        self.i
+    }
+
+    /// New parameters from the next sample on, bumpless: I changes by the change of the
+    /// proportional term at the last (r, y), so u does not jump. `false` (and nothing
+    /// changed) when the parameters are invalid, as for [`Pid::new`]. A new h rescales the
+    /// tracking gain of back-calculation.
+    pub fn set_params(&mut self, p: PidParams<R>) -> bool {
+        let Some((bi, ad, bd)) = Self::coefficients(&p) else {
+            return false;
+        };
+        if let Some((r, y)) = self.last {
+            let old = self.p.kc * (self.p.b * r - y);
+            let new = p.kc * (p.b * r - y);
+            self.i = self.i + old - new;
+        }
+        if let AntiWindup::BackCalculation { tt } = self.aw {
+            self.ar = p.h / tt;
+        }
+        self.p = p;
+        (self.bi, self.ad, self.bd) = (bi, ad, bd);
+        true
+    }
+
+    /// Starts the next sample at u = u0 (clamped to the limits): I is set so that
+    /// P + I = u0 there, with the derivative state zero.
+    pub fn reset_to(&mut self, u0: R) {
+        self.d = R::ZERO;
+        self.ed1 = None;
+        self.start_at = Some(self.limit(u0));
+    }
+
+    fn limit(&self, u: R) -> R {
+        match (self.lo, self.hi) {
+            (Some(lo), Some(hi)) => clamp(u, lo, hi),
+            _ => u,
+        }
+    }
+
+    fn reset_state(&mut self) {
+        self.i = R::ZERO;
+        self.d = R::ZERO;
+        self.ed1 = None;
+        self.last = None;
+        self.start_at = None;
+    }
+
+    /// One sample with reference `r` and measurement `y`: returns u(k).
+    #[inline]
+    pub fn update(&mut self, r: R, y: R) -> R {
+        let p = &self.p;
+        let prop = p.kc * (p.b * r - y);
+        let ed = p.c * r - y;
+        let ed1 = self.ed1.unwrap_or(ed);
+        self.d = (self.ad * self.d + self.bd * (ed - ed1)).flush_subnormal();
+        if let Some(u0) = self.start_at.take() {
+            self.i = u0 - prop - self.d;
+        }
+        let v = prop + self.i + self.d;
+        let u = self.limit(v);
+        let inc = self.bi * (r - y);
+        let wind = match self.aw {
+            AntiWindup::Clamping => (v > u && inc > R::ZERO) || (v < u && inc < R::ZERO),
+            _ => false,
+        };
+        if !wind {
+            self.i += inc;
+        }
+        self.i = (self.i + self.ar * (u - v)).flush_subnormal();
+        self.ed1 = Some(ed);
+        self.last = Some((r, y));
+        u.flush_subnormal()
+    }
+}
+
+siso_controller!(Pid);

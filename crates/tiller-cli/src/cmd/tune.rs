@@ -11,9 +11,10 @@ use serde_json::{Value, json};
 use std::fmt::Write;
 use std::path::Path;
 use tiller::design::{
-    GridPoint, LoopMetrics, PidGains, damping_pi, grid_k_a, loopshape, model_step_metrics,
-    pid_step_metrics, tune_fopdt,
+    GridPoint, LoopMetrics, PidGains, damping_pi, fopdt_from_model, grid_k_a, loopshape,
+    model_step_metrics, pid_step_metrics, tune_fopdt,
 };
+use tiller::ident::StepFit;
 
 /// K e^(−Ls)/(T s + 1) as a model with its exact input delay.
 fn fopdt_plant(f: &tiller::plants::Fopdt) -> Result<tiller::lti::StateSpace, tiller::ModelError> {
@@ -58,11 +59,35 @@ pub fn run_tune(
         ),
         None => format!("{}: the [model] of {}\n", spec.name, doc.file),
     };
-    // Every method but loop shaping on the [model] has its FOPDT (parse_pid requires it).
-    let fopdt = || {
-        spec.fopdt
-            .ok_or_else(|| doc.err("design.fopdt", "missing: the plant's { k, t, l }"))
+    // The FOPDT the rules read: [design] fopdt, else fitted to the [model]'s step response
+    // (the tangent at its inflection point, the bench thesis's Figure 10).
+    let fitted = match (&spec.fopdt, &model) {
+        (None, Some(m)) if !matches!(spec.method, Method::LoopShape(_)) => {
+            let m = m
+                .as_ref()
+                .map_err(|e| CliError::at(&doc.file, "model", e.clone()))?;
+            let f = fopdt_from_model(m, StepFit::Tangent).map_err(|e| lib("model", e))?;
+            json["fopdt"] = json!({"k": f.k, "t": f.tau, "l": f.l});
+            json["fopdt_from"] = json!("model");
+            text = format!(
+                "{}: FOPDT K = {}, T = {} s, L = {} s (L/T = {}), fitted to the [model]'s step (tangent)\n",
+                spec.name,
+                out::fmt_num(f.k),
+                out::fmt_num(f.tau),
+                out::fmt_num(f.l),
+                out::fmt_num(f.l / f.tau)
+            );
+            Some(f)
+        }
+        _ => {
+            if spec.fopdt.is_some() {
+                json["fopdt_from"] = json!("design");
+            }
+            spec.fopdt
+        }
     };
+    let fopdt =
+        || fitted.ok_or_else(|| doc.err("design.fopdt", "missing: the plant's { k, t, l }"));
     let warnings = match &spec.method {
         Method::Rule(rule) => {
             let f = fopdt()?;

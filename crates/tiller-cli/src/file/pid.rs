@@ -69,7 +69,8 @@ pub struct PidSpec {
     pub name: &'static str,
     /// The method.
     pub method: Method,
-    /// The plant K e^(−Ls)/(T s + 1) (`None` only for loop shaping on the `[model]`).
+    /// The plant K e^(−Ls)/(T s + 1) of `[design] fopdt`; `None` without one (the
+    /// `[model]` is then the plant: fitted for the rules, itself for loop shaping).
     pub fopdt: Option<Fopdt>,
     /// Sample time of the discrete q's (`[design] ts`, else the model's when discrete).
     pub ts: Option<f64>,
@@ -128,8 +129,10 @@ pub fn parse_pid(
             None => t.err("tuning", what),
         }
     };
-    // Loop shaping reads the [model] when there is no fopdt; every other method reads fopdt.
-    let fopdt = if given == "loopshape" && !t.has("fopdt") {
+    // Without fopdt, loop shaping reads the [model] itself and the other methods a FOPDT
+    // fitted to the [model]'s step response; with neither, fopdt is missing.
+    let has_model = doc.table("model")?.is_some();
+    let fopdt = if !t.has("fopdt") && (given == "loopshape" || has_model) {
         None
     } else {
         Some(parse_fopdt(&t, given == "damping")?)
@@ -223,7 +226,7 @@ fn parse_fopdt(t: &Table, first_order: bool) -> Result<Fopdt, CliError> {
     let f = t.table("fopdt")?.ok_or_else(|| {
         t.err(
             "fopdt",
-            "missing: the plant's { k, t, l } (static gain, time constant in s, dead time in s) that the rules read",
+            "missing: the plant's { k, t, l } (static gain, time constant in s, dead time in s) that the rules read, or a [model] to fit it to",
         )
     })?;
     f.only(&["k", "t", "l"])?;

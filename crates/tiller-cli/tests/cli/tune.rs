@@ -212,3 +212,25 @@ fn loopshape_reproduces_matlab_pidtune() {
     assert!((num(&v["pi"]["kc"]) - want).abs() < 1e-12);
     assert_eq!(num(&v["pi"]["ti"]), 3.7412);
 }
+
+#[test]
+fn rules_on_a_fopdt_fitted_to_the_model() {
+    let v = json_of(&["tune", &data("pid_from_model.toml"), "--json"]);
+    assert_eq!(v["fopdt_from"], "model");
+    let num = |x: &serde_json::Value| x.as_f64().unwrap();
+    assert!((num(&v["fopdt"]["k"]) - 2.0).abs() < 1e-12);
+    assert!((num(&v["fopdt"]["t"]) - 12.9155).abs() < 2e-3);
+    assert!((num(&v["fopdt"]["l"]) - 0.6429).abs() < 2e-3);
+    // Ziegler-Nichols P: Kc = T/(K L).
+    let kc = num(&v["fopdt"]["t"]) / (2.0 * num(&v["fopdt"]["l"]));
+    assert!((num(&v["p"]["kc"]) - kc).abs() < 1e-9);
+    // The bench gives its fopdt: that one is used.
+    assert_eq!(json_of(&["tune", BENCH, "--json"])["fopdt_from"], "design");
+    fails(
+        "tune-osc.toml",
+        "[model]\nnum = [1.0]\nden = [1.0, 0.2, 1.0]\n[design]\nkind = \"pid\"\ntuning = \"zn\"\n",
+        &["tune"],
+        2,
+        "model: no dominant real pole: the slowest poles are the complex pair -0.100000 ± 0.994987i",
+    );
+}

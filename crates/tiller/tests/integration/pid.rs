@@ -556,3 +556,113 @@ mod loop_shaping {
         assert!(e.to_string().contains("continuous"), "{e}");
     }
 }
+
+mod discrete_forms {
+    use proptest::prelude::*;
+    use tiller::design::PidGains;
+
+    /// The continuous ideal PID's output for e(t) = sin(ωt) from rest:
+    /// Kc (sin ωt + (1 − cos ωt)/(ω Ti) + Td ω cos ωt).
+    fn continuous(g: &PidGains, w: f64, t: f64) -> f64 {
+        let (ti, td) = (g.ti.unwrap(), g.td.unwrap());
+        g.kc * ((w * t).sin() + (1.0 - (w * t).cos()) / (w * ti) + td * w * (w * t).cos())
+    }
+
+    /// The largest difference over samples k ≥ 1 (t ≤ 5 s) between the continuous output
+    /// and the incremental (eq. 2.47) and positional runtimes at sample time ts.
+    fn worst(g: &PidGains, w: f64, ts: f64) -> (f64, f64) {
+        let mut inc = g.incremental(ts).unwrap();
+        let mut pos = g.positional(ts, None, 1.0, 1.0).unwrap();
+        let n = (5.0 / ts).round() as usize;
+        let (mut a, mut b) = (0.0f64, 0.0f64);
+        for k in 0..=n {
+            let t = k as f64 * ts;
+            let e = (w * t).sin();
+            let (ui, up) = (inc.update(e, 0.0), pos.update(e, 0.0));
+            if k >= 1 {
+                let c = continuous(g, w, t);
+                a = a.max((ui - c).abs());
+                b = b.max((up - c).abs());
+            }
+        }
+        (a, b)
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 32, ..ProptestConfig::default() })]
+
+        /// Both discrete forms converge to the continuous PID as Ts → 0: their largest
+        /// error is O(Ts) (it shrinks at least 5× from Ts = 0.01 to 0.001) and below
+        /// 1 % of Kc (1 + 1/(ω Ti) + Td ω)(1 + ω) at Ts = 0.001.
+        #[test]
+        fn discrete_pid_converges_to_the_continuous_one(
+            kc in 0.2f64..10.0, ti in 0.3f64..10.0, td in 0.0f64..2.0, w in 0.2f64..3.0,
+        ) {
+            let g = PidGains { kc, ti: Some(ti), td: Some(td) };
+            let (i2, p2) = worst(&g, w, 0.01);
+            let (i3, p3) = worst(&g, w, 0.001);
+            let scale = kc * (1.0 + 1.0 / (w * ti) + td * w) * (1.0 + w);
+            prop_assert!(i3 < 0.01 * scale && p3 < 0.01 * scale, "{} {} {}", i3, p3, scale);
+            prop_assert!(i3 < i2 / 5.0 + 1e-12 && p3 < p2 / 5.0 + 1e-12, "{} {} {} {}", i2, i3, p2, p3);
+        }
+    }
+}
+
+mod fopdt_fits {
+    use tiller::design::fopdt_from_model;
+    use tiller::ident::StepFit;
+    use tiller::lti::{Domain, Tf, tf2ss};
+
+    #[test]
+    fn fits_of_model_step_responses() {
+        // 2/((10 s + 1)(s + 1)), tangent at the inflection point (t = 2.5585 s): L = 0.6429,
+        // T = 12.9155 (numpy on the closed form, 2·10⁵ points).
+        let g = tf2ss(&Tf::new(&[2.0], &[10.0, 11.0, 1.0], Domain::Continuous).unwrap()).unwrap();
+        let f = fopdt_from_model(&g, StepFit::Tangent).unwrap();
+        assert!((f.k - 2.0).abs() < 1e-12);
+        assert!(
+            (f.tau - 12.9155).abs() < 2e-3 && (f.l - 0.6429).abs() < 2e-3,
+            "{f:?}"
+        );
+        // An exact FOPDT e^(−2s)/(5s + 1) is its own fit.
+        let g = tf2ss(&Tf::new(&[1.0], &[5.0, 1.0], Domain::Continuous).unwrap())
+            .unwrap()
+            .with_delays(Some(vec![2.0]), None)
+            .unwrap();
+        for fit in [StepFit::Tangent, StepFit::TwoPoint] {
+            let f = fopdt_from_model(&g, fit).unwrap();
+            assert!(
+                (f.tau - 5.0).abs() < 0.02 && (f.l - 2.0).abs() < 0.02,
+                "{fit:?}: {f:?}"
+            );
+        }
+        // The bench's discrete model 0.001699/(z − 0.9973) at Ts = 0.01 s: a first-order
+        // lag, T = −Ts/ln 0.9973 = 3.699 s, no dead time beyond the sample.
+        let g =
+            tf2ss(&Tf::new(&[0.001699], &[1.0, -0.9973], Domain::Discrete(0.01)).unwrap()).unwrap();
+        let f = fopdt_from_model(&g, StepFit::TwoPoint).unwrap();
+        assert!((f.k - 0.001699 / 0.0027).abs() < 1e-9);
+        assert!(
+            (f.tau - (-0.01 / 0.9973f64.ln())).abs() < 0.02 && f.l < 0.02,
+            "{f:?}"
+        );
+    }
+
+    #[test]
+    fn plants_without_a_fopdt_are_refused() {
+        let osc = tf2ss(&Tf::new(&[1.0], &[1.0, 0.2, 1.0], Domain::Continuous).unwrap()).unwrap();
+        let e = fopdt_from_model(&osc, StepFit::Tangent)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("no dominant real pole"), "{e}");
+        let unstable = tf2ss(&Tf::new(&[1.0], &[1.0, -1.0], Domain::Continuous).unwrap()).unwrap();
+        let e = fopdt_from_model(&unstable, StepFit::Tangent)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("unstable"), "{e}");
+        // A fast real pole and a slow complex pair: the complex pair dominates.
+        let mixed =
+            tf2ss(&Tf::new(&[10.0], &[1.0, 10.2, 3.0, 10.0], Domain::Continuous).unwrap()).unwrap();
+        assert!(fopdt_from_model(&mixed, StepFit::Tangent).is_err());
+    }
+}

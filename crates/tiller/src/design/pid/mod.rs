@@ -10,6 +10,7 @@
 
 mod damping;
 mod eval;
+mod fit;
 mod loopshape;
 
 pub use damping::{DampingPi, damping_pi, zeta_from_overshoot};
@@ -17,6 +18,7 @@ pub use eval::{
     Criterion, GridPoint, GridRange, GridResult, LoopMetrics, LoopOptions, MAX_LOOP_SAMPLES, Specs,
     grid_k_a, model_step_metrics, pid_step_metrics,
 };
+pub use fit::fopdt_from_model;
 pub use loopshape::{
     DEFAULT_PI_PHASE_DEG, DEFAULT_PID_PHASE_DEG, LoopShape, LoopShapeOptions, ShapedPid, loopshape,
 };
@@ -87,6 +89,42 @@ impl PidGains {
     /// ```
     pub fn incremental(&self, ts: f64) -> Result<tiller_core::IncrementalPid<f64>> {
         Ok(tiller_core::IncrementalPid::new(self.q(ts)?))
+    }
+
+    /// The positional runtime [`tiller_core::Pid`] of this tuning at sample time `ts`,
+    /// with derivative filter `n` (`None`: unfiltered) and set-point weights `b`, `c`
+    /// (1, 1: the ideal PID on the error; c = 0: derivative on the measurement).
+    ///
+    /// ```
+    /// use tiller::design::PidGains;
+    /// let g = PidGains { kc: 2.0, ti: Some(4.0), td: None };
+    /// let mut c = g.positional(0.1, None, 1.0, 1.0)?;
+    /// // u(0) = Kc e(0); then the integral adds Kc h/Ti e per sample.
+    /// assert_eq!(c.update(1.0, 0.0), 2.0);
+    /// assert!((c.update(1.0, 0.0) - 2.05).abs() < 1e-15);
+    /// # Ok::<(), tiller::DesignError>(())
+    /// ```
+    pub fn positional(
+        &self,
+        ts: f64,
+        n: Option<f64>,
+        b: f64,
+        c: f64,
+    ) -> Result<tiller_core::Pid<f64>> {
+        let p = tiller_core::PidParams {
+            kc: self.kc,
+            ti: self.ti,
+            td: self.td.unwrap_or(0.0),
+            n,
+            b,
+            c,
+            h: ts,
+        };
+        tiller_core::Pid::new(p).ok_or(DesignError::Parameter {
+            name: "ts",
+            value: ts,
+            need: "ts > 0, Ti > 0, Td >= 0 and a filter N > 0 (when given)",
+        })
     }
 }
 
