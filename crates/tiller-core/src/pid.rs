@@ -428,13 +428,16 @@ impl<R: Real> Pid<R> {
         let ed1 = self.ed1.unwrap_or(ed);
         self.d = (self.ad * self.d + self.bd * (ed - ed1)).flush_subnormal();
         if let Some(u0) = self.start_at.take() {
-            self.i = u0 - prop - self.d;
+            // reset_to cleared D and ed(k−1): D(k) is 0 here, so P + I = u0.
+            self.i = u0 - prop;
         }
         let v = prop + self.i + self.d;
         let u = self.limit(v);
         let inc = self.bi * (r - y);
+        // Clamping freezes the integral when the limit cut v (v ≠ u) and the increment
+        // has the sign of the cut: it would wind further into the limit.
         let wind = match self.aw {
-            AntiWindup::Clamping => (v > u && inc > R::ZERO) || (v < u && inc < R::ZERO),
+            AntiWindup::Clamping => (v - u) * inc > R::ZERO,
             _ => false,
         };
         if !wind {

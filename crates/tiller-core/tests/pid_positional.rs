@@ -259,3 +259,37 @@ fn f32_tracks_f64_and_bad_parameters_are_refused() {
             .is_none()
     );
 }
+
+#[test]
+fn equal_limits_pin_the_output() {
+    // lo = hi is a valid (if degenerate) limit: u is that value whatever the error.
+    let mut c = Pid::new(params())
+        .unwrap()
+        .with_limits(0.5, 0.5, AntiWindup::Clamping)
+        .unwrap();
+    for (r, y) in [(1.0, 0.0), (-3.0, 2.0), (0.0, 0.0)] {
+        assert_eq!(c.update(r, y), 0.5);
+    }
+}
+
+#[test]
+fn a_new_sample_time_rescales_back_calculation() {
+    // set_params with a new h before any sample equals a controller built at that h: the
+    // tracking gain h/Tt follows h.
+    let (r, y) = (seq(9, 300), seq(10, 300));
+    let r: Vec<f64> = r.iter().map(|x| 6.0 * x).collect();
+    let aw = AntiWindup::BackCalculation { tt: 0.3 };
+    let p2 = PidParams {
+        h: 0.02,
+        ..params()
+    };
+    let mut a = Pid::new(params())
+        .unwrap()
+        .with_limits(-0.5, 0.5, aw)
+        .unwrap();
+    assert!(a.set_params(p2));
+    let want = law(&p2, &r, &y, Some((-0.5, 0.5)), Aw::Back(0.3));
+    for k in 0..r.len() {
+        assert!((a.update(r[k], y[k]) - want[k]).abs() < 1e-12, "{k}");
+    }
+}

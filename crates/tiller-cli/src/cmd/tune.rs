@@ -11,10 +11,27 @@ use serde_json::{Value, json};
 use std::fmt::Write;
 use std::path::Path;
 use tiller::design::{
-    GridPoint, LoopMetrics, PidGains, damping_pi, fopdt_from_model, grid_k_a, loopshape,
-    model_step_metrics, pid_step_metrics, tune_fopdt,
+    GridPoint, LoopMetrics, PidGains, RobustOptions, damping_pi, fopdt_from_model, grid_k_a,
+    loopshape, model_step_metrics, pid_step_metrics, robust_pid, tune_fopdt,
 };
 use tiller::ident::StepFit;
+
+/// The plant of loop shaping and robust tuning: the FOPDT with its exact delay when the
+/// file gives one, else the [model].
+fn the_plant(
+    doc: &Doc,
+    fopdt: Option<tiller::plants::Fopdt>,
+    model: Option<Result<tiller::lti::StateSpace, tiller::ModelError>>,
+) -> Result<tiller::lti::StateSpace, CliError> {
+    match (fopdt, model) {
+        (Some(f), _) => fopdt_plant(&f).map_err(|e| CliError::at(&doc.file, "design.fopdt", e)),
+        (None, Some(m)) => m.map_err(|e| CliError::at(&doc.file, "model", e)),
+        (None, None) => Err(doc.err(
+            "design.fopdt",
+            "missing: this tuning needs a plant, the [model] or fopdt = { k, t, l }",
+        )),
+    }
+}
 
 /// K e^(−Ls)/(T s + 1) as a model with its exact input delay.
 fn fopdt_plant(f: &tiller::plants::Fopdt) -> Result<tiller::lti::StateSpace, tiller::ModelError> {
@@ -207,19 +224,96 @@ pub fn run_tune(
             );
             warnings
         }
-        Method::LoopShape(o) => {
-            let plant = match (spec.fopdt, model) {
-                (Some(f), _) => {
-                    fopdt_plant(&f).map_err(|e| CliError::at(&doc.file, "design.fopdt", e))?
-                }
-                (None, Some(m)) => m.map_err(|e| CliError::at(&doc.file, "model", e))?,
-                (None, None) => {
-                    return Err(doc.err(
-                        "design.fopdt",
-                        "missing: loop shaping needs a plant, the [model] or fopdt = { k, t, l }",
+        Method::Robust { ms_max } => {
+            let plant = the_plant(&doc, spec.fopdt, model.clone())?;
+            let key = if spec.fopdt.is_some() {
+                "design.fopdt"
+            } else {
+                "model"
+            };
+            let f = fopdt()?;
+            let o = RobustOptions {
+                ms_max: *ms_max,
+                ts: spec.ts,
+                eval: spec.eval,
+            };
+            let r = robust_pid(&plant, &f, &o).map_err(|e| lib(key, e))?;
+            let _ = writeln!(
+                text,
+                "robust: least IAE of a unit load step at the plant input with Ms <= {}{}\n\n{:<5} {:>10} {:>10} {:>10} {:>10} {:>8} {:>7} {:>11}",
+                out::fmt_num(*ms_max),
+                spec.ts.map_or(String::new(), |ts| format!(
+                    ", the loop sampled at {ts} s (ZOH, one sample of computation delay)"
+                )),
+                "",
+                "Kc",
+                "Ti (s)",
+                "Td (s)",
+                "IAE load",
+                "Ms",
+                "seed",
+                "overshoot"
+            );
+            let mut q = serde_json::Map::new();
+            let mut warnings = r.warnings.clone();
+            json["p"] = Value::Null;
+            json["ms_max"] = out::num(*ms_max);
+            for (name, row) in [("pi", r.pi), ("pid", r.pid)] {
+                let Some(row) = row else {
+                    json[name] = Value::Null;
+                    continue;
+                };
+                let c = row.gains;
+                let m = model_step_metrics(&plant, &c, &spec.eval).map_err(|e| lib("design", e))?;
+                if !m.stable {
+                    warnings.push(format!(
+                        "the {} set-point loop is unstable",
+                        name.to_uppercase()
                     ));
                 }
+                let mut v = controller_json(&c, &m);
+                let (kp, ki, kd) = c.parallel();
+                for (k, x) in [
+                    ("kp", out::num(kp)),
+                    ("ki", out::num(ki)),
+                    ("kd", out::num(kd)),
+                    ("iae_load", out::num(row.iae_load)),
+                    ("ms", out::num(row.ms)),
+                    ("seed", json!(row.seed)),
+                    ("seed_iae_load", out::num(row.seed_iae)),
+                ] {
+                    v[k] = x;
+                }
+                json[name] = v;
+                if let Some(ts) = spec.ts {
+                    q.insert(
+                        name.into(),
+                        out::vec(&c.q(ts).map_err(|e| lib("design.ts", e))?),
+                    );
+                }
+                let f = |x: Option<f64>| x.map_or("-".into(), out::fmt_num);
+                let _ = writeln!(
+                    text,
+                    "{:<5} {:>10} {:>10} {:>10} {:>10} {:>8} {:>7} {:>11}",
+                    name.to_uppercase(),
+                    out::fmt_num(c.kc),
+                    f(c.ti),
+                    f(c.td),
+                    format!("{:.4}", row.iae_load),
+                    format!("{:.4}", row.ms),
+                    row.seed,
+                    format!("{} %", out::fmt_num(m.overshoot)),
+                );
+            }
+            json["q"] = if spec.ts.is_some() {
+                Value::Object(q)
+            } else {
+                Value::Null
             };
+            warnings
+        }
+        Method::LoopShape(o) => {
+            let plant = the_plant(&doc, spec.fopdt, model)?;
             let key = if spec.fopdt.is_some() {
                 "design.fopdt"
             } else {

@@ -17,6 +17,7 @@ pub const METHODS: &[&str] = &[
     "imc",
     "damping",
     "loopshape",
+    "robust",
     "grid",
 ];
 
@@ -35,6 +36,7 @@ const KEYS: &[&str] = &[
     "ti",
     "wc",
     "pm",
+    "ms_max",
 ];
 
 /// A tuning method.
@@ -50,6 +52,11 @@ pub enum Method {
     },
     /// Loop shaping at a crossover frequency and phase margin (MATLAB's pidtune).
     LoopShape(LoopShapeOptions),
+    /// The least load-disturbance IAE with Ms ≤ `ms_max`.
+    Robust {
+        /// The bound on the peak sensitivity.
+        ms_max: f64,
+    },
     /// The grid over K (s + a)²/s.
     Grid {
         /// K axis.
@@ -137,6 +144,12 @@ pub fn parse_pid(
     } else {
         Some(parse_fopdt(&t, given == "damping")?)
     };
+    if given != "robust" && t.has("ms_max") {
+        return Err(t.err(
+            "ms_max",
+            format!("is a robust-tuning key; tuning \"{given}\" does not read it"),
+        ));
+    }
     if given != "loopshape" {
         for k in ["wc", "pm"] {
             if t.has(k) {
@@ -159,6 +172,15 @@ pub fn parse_pid(
     let eval = parse_eval(doc, pade_order)?;
     let (name, method) = if given == "grid" {
         ("grid", parse_grid(&t)?)
+    } else if given == "robust" {
+        let ms_max = t.number("ms_max")?.unwrap_or(1.4);
+        if !(ms_max > 1.0 && ms_max.is_finite()) {
+            return Err(t.err(
+                "ms_max",
+                format!("must be a bound on Ms above 1, got {ms_max}"),
+            ));
+        }
+        ("robust", Method::Robust { ms_max })
     } else if given == "loopshape" {
         let wc = t.number("wc")?;
         if let Some(w) = wc

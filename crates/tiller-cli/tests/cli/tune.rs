@@ -127,7 +127,7 @@ fn bad_pid_files_name_the_key() {
     run(
         "tune-noplant.toml",
         "[design]\nkind = \"pid\"\ntuning = \"loopshape\"\n",
-        "design.fopdt: missing: loop shaping needs a plant",
+        "design.fopdt: missing: this tuning needs a plant",
     );
     let grid = "[design]\nkind = \"pid\"\ntuning = \"grid\"\nfopdt = { k = 1.0, t = 2.0, l = 0.5 }\n[design.grid]\nk = { from = 1.0, to = 2.0, step = 0.0 }\na = { from = 1.0, to = 2.0, step = 0.5 }\n";
     run("tune-step.toml", grid, "design.grid.k.step: must be > 0");
@@ -233,4 +233,45 @@ fn rules_on_a_fopdt_fitted_to_the_model() {
         2,
         "model: no dominant real pole: the slowest poles are the complex pair -0.100000 ± 0.994987i",
     );
+}
+
+#[test]
+fn robust_tuning_keeps_ms_within_the_bound() {
+    let dir = std::env::temp_dir().join(format!("tiller-robust-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let f = dir.join("robust.toml");
+    std::fs::write(
+        &f,
+        "[design]\nkind = \"pid\"\ntuning = \"robust\"\nms_max = 1.5\nfopdt = { k = 1.0, t = 1.0, l = 0.5 }\n[simulation]\nts = 0.01\nt_final = 15.0\n",
+    )
+    .unwrap();
+    let v = json_of(&["tune", f.to_str().unwrap(), "--json"]);
+    let num = |x: &serde_json::Value| x.as_f64().unwrap();
+    assert_eq!(v["method"], "robust");
+    assert_eq!(num(&v["ms_max"]), 1.5);
+    for row in ["pi", "pid"] {
+        let r = &v[row];
+        assert!(num(&r["ms"]) <= 1.5 + 1e-12, "{row}: {r}");
+        assert!(
+            num(&r["iae_load"]) <= num(&r["seed_iae_load"]),
+            "{row}: {r}"
+        );
+        assert!(r["closed_loop"]["overshoot"].is_number());
+    }
+    assert!(v["p"].is_null() && v["q"].is_null());
+    // A bound at or below 1 is refused with its key.
+    std::fs::write(
+        &f,
+        "[design]\nkind = \"pid\"\ntuning = \"robust\"\nms_max = 1.0\nfopdt = { k = 1.0, t = 1.0, l = 0.5 }\n",
+    )
+    .unwrap();
+    let r = tiller(&["tune", f.to_str().unwrap()]);
+    assert_eq!(r.code, 2);
+    assert!(
+        r.stderr
+            .contains("design.ms_max: must be a bound on Ms above 1"),
+        "{}",
+        r.stderr
+    );
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -611,7 +611,8 @@ fn pick(all: &AllMargins) -> Margins {
 
 /// The peaks Ms of |S| = |1/(1 + L)| and Mt of |T| = |L/(1 + L)| over ω ≥ 0 (up to π/Ts
 /// when discrete), found on a sweep (100 points per decade over two decades beyond the
-/// loop's dynamics, steps of π/(8τ) with a delay) and refined by golden-section search
+/// loop's dynamics; with a continuous delay, steps of at most π/(8τ) up to a decade above
+/// the dynamics and 1/τ, where an improper loop's |S| repeats its oscillation) and refined by golden-section search
 /// around each local maximum. A closed-loop pole on the axis gives an infinite peak.
 ///
 /// ```
@@ -643,7 +644,9 @@ fn peaks_of(lp: &Loop) -> Result<Peaks> {
     if lp.domain == Domain::Continuous && lp.delay > 0.0 {
         let step = core::f64::consts::PI / (8.0 * lp.delay);
         let ratio = 10f64.powf(0.01);
-        let top = hi.max(10.0 * feats.iter().copied().fold(1.0 / lp.delay, f64::max));
+        // Two decades above the dynamics is enough in the log part; with a delay the
+        // linear part (16 points per turn of the delay) goes one decade beyond them.
+        let top = (hi / 10.0).max(10.0 * feats.iter().copied().fold(1.0 / lp.delay, f64::max));
         let mut w = lo;
         while w < top && grid.len() < 4_000_000 {
             grid.push(w);

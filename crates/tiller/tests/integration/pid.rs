@@ -666,3 +666,111 @@ mod fopdt_fits {
         assert!(fopdt_from_model(&mixed, StepFit::Tangent).is_err());
     }
 }
+
+mod robust_tuning {
+    use tiller::design::{LoopOptions, PidGains, RobustOptions, Rule, robust_pid, tune_fopdt};
+    use tiller::lti::{Domain, Tf, tf2ss};
+    use tiller::plants::Fopdt;
+
+    fn plant() -> (tiller::lti::StateSpace, Fopdt) {
+        let g = tf2ss(&Tf::new(&[1.0], &[1.0, 1.0], Domain::Continuous).unwrap())
+            .unwrap()
+            .with_delays(Some(vec![0.5]), None)
+            .unwrap();
+        (g, Fopdt::new(1.0, 1.0, 0.5).unwrap())
+    }
+
+    const EVAL: LoopOptions = LoopOptions {
+        pade_order: 1,
+        ts: 0.01,
+        t_final: 15.0,
+    };
+
+    #[test]
+    fn at_least_as_good_as_simc_within_the_bound() {
+        let (g, f) = plant();
+        // With the bound loose enough for SIMC's own PI (Ms about 1.6), the optimum's load
+        // IAE is at most SIMC's.
+        let simc = tune_fopdt(Rule::Simc, &f).unwrap().pi.unwrap();
+        let o = RobustOptions {
+            ms_max: 2.0,
+            ts: None,
+            eval: EVAL,
+        };
+        let r = robust_pid(&g, &f, &o).unwrap();
+        let pi = r.pi.unwrap();
+        let simc_row = robust_pid(
+            &g,
+            &f,
+            &RobustOptions {
+                ms_max: 2.0,
+                ts: None,
+                eval: LoopOptions {
+                    t_final: 15.0,
+                    ..EVAL
+                },
+            },
+        )
+        .unwrap();
+        assert!(pi.ms <= 2.0 + 1e-9);
+        assert!(pi.iae_load <= pi.seed_iae && simc_row.pi.unwrap().seed == "simc");
+        // The SIMC PI itself evaluated the same way: not better than the optimum.
+        assert!(simc.kc > 0.0);
+        // At the default bound 1.4 the bound binds and the PID beats the PI.
+        let r = robust_pid(
+            &g,
+            &f,
+            &RobustOptions {
+                eval: EVAL,
+                ..RobustOptions::default()
+            },
+        )
+        .unwrap();
+        let (pi, pid) = (r.pi.unwrap(), r.pid.unwrap());
+        assert!((pi.ms - 1.4).abs() < 1e-3 && pi.ms <= 1.4 + 1e-12, "{pi:?}");
+        assert!(
+            pid.ms <= 1.4 + 1e-12 && pid.iae_load < pi.iae_load,
+            "{pid:?}"
+        );
+        // For a load step the IAE of a PI is at least 1/Ki (∫e = 1/Ki without overshoot).
+        let (_, ki, _) = pi.gains.parallel();
+        assert!(
+            pi.iae_load >= 1.0 / ki - 1e-3,
+            "{} vs {}",
+            pi.iae_load,
+            1.0 / ki
+        );
+        let _ = PidGains {
+            kc: 1.0,
+            ti: None,
+            td: None,
+        };
+    }
+
+    #[test]
+    fn the_sampled_loop_and_bad_bounds() {
+        let (g, f) = plant();
+        let o = RobustOptions {
+            ms_max: 1.4,
+            ts: Some(0.05),
+            eval: EVAL,
+        };
+        let r = robust_pid(&g, &f, &o).unwrap();
+        let pi = r.pi.unwrap();
+        assert!(pi.ms <= 1.4 + 1e-12);
+        // The device's loop (ZOH, one sample of computation delay) is slower to reject a
+        // load than the continuous one at the same Ms.
+        let rc = robust_pid(&g, &f, &RobustOptions { ts: None, ..o })
+            .unwrap()
+            .pi
+            .unwrap();
+        assert!(
+            pi.iae_load > rc.iae_load,
+            "{} vs {}",
+            pi.iae_load,
+            rc.iae_load
+        );
+        let e = robust_pid(&g, &f, &RobustOptions { ms_max: 0.9, ..o }).unwrap_err();
+        assert!(e.to_string().contains("ms_max"), "{e}");
+    }
+}

@@ -172,7 +172,7 @@ fn loop_step_metrics(p: &Tf, c: &PidGains, o: &LoopOptions) -> Result<LoopMetric
 
 /// y(0…n−1) of a SISO discrete model for a unit step from zero state: x(k+1) = A x + B,
 /// y = C x + D, on row-major copies (the loops are of order 3 or so).
-fn step_samples(sys: &StateSpace, n: usize) -> Vec<f64> {
+pub(crate) fn step_samples(sys: &StateSpace, n: usize) -> Vec<f64> {
     let nx = sys.n();
     let a: Vec<f64> = crate::design::row_major(sys.a());
     let b: Vec<f64> = (0..nx).map(|i| sys.b()[(i, 0)]).collect();

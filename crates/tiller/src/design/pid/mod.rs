@@ -12,6 +12,8 @@ mod damping;
 mod eval;
 mod fit;
 mod loopshape;
+mod optim;
+mod robust;
 
 pub use damping::{DampingPi, damping_pi, zeta_from_overshoot};
 pub use eval::{
@@ -22,6 +24,8 @@ pub use fit::fopdt_from_model;
 pub use loopshape::{
     DEFAULT_PI_PHASE_DEG, DEFAULT_PID_PHASE_DEG, LoopShape, LoopShapeOptions, ShapedPid, loopshape,
 };
+pub use optim::{Minimum, nelder_mead};
+pub use robust::{RobustOptions, RobustRow, RobustTuning, load_disturbance_metrics, robust_pid};
 
 use super::Result;
 use crate::error::DesignError;
