@@ -5,14 +5,16 @@
 use super::Output;
 use crate::error::CliError;
 use crate::file::Doc;
+use crate::file::pid::{GridAxes, Search};
 use crate::file::pid::{Method, parse_pid};
 use crate::output as out;
 use serde_json::{Value, json};
 use std::fmt::Write;
 use std::path::Path;
 use tiller::design::{
-    GridPoint, LoopMetrics, PidGains, RobustOptions, damping_pi, fopdt_from_model, grid_k_a,
-    loopshape, model_step_metrics, pid_step_metrics, robust_pid, tune_fopdt,
+    GridPoint, GridResult, LoopMetrics, LoopPlant, PidGains, PidPoint, RobustOptions, Structure,
+    damping_pi, fopdt_from_model, grid_k_a, grid_pid, loopshape, model_step_metrics, optimize_pid,
+    pid_step_metrics, robust_pid, tune_fopdt,
 };
 use tiller::ident::StepFit;
 
@@ -79,7 +81,12 @@ pub fn run_tune(
     // The FOPDT the rules read: [design] fopdt, else fitted to the [model]'s step response
     // (the tangent at its inflection point, the bench thesis's Figure 10).
     let fitted = match (&spec.fopdt, &model) {
-        (None, Some(m)) if !matches!(spec.method, Method::LoopShape(_)) => {
+        // Loop shaping and the grid search use the [model] itself; the optimiser fits it
+        // only for its Ziegler-Nichols start.
+        (None, Some(m))
+            if !matches!(spec.method, Method::LoopShape(_) | Method::Grid(_))
+                && !matches!(&spec.method, Method::Optimize(o) if o.axes.is_some()) =>
+        {
             let m = m
                 .as_ref()
                 .map_err(|e| CliError::at(&doc.file, "model", e.clone()))?;
@@ -406,42 +413,110 @@ pub fn run_tune(
             );
             warnings
         }
-        Method::Grid {
-            k,
-            a,
-            specs,
-            criterion,
-        } => {
-            let f = fopdt()?;
-            let r = grid_k_a(&f, *k, *a, specs, *criterion, &spec.eval)
-                .map_err(|e| lib("design.grid", e))?;
+        Method::Grid(search) => {
+            let plant_ss = match spec.fopdt {
+                Some(_) => None,
+                None => Some(the_plant(&doc, None, model)?),
+            };
+            let plant: LoopPlant = match (&spec.fopdt, &plant_ss) {
+                (Some(f), _) => f.into(),
+                (None, Some(m)) => m.into(),
+                (None, None) => unreachable_plant(&doc)?,
+            };
+            let r = run_grid(plant, search, &spec.eval).map_err(|e| lib("design.grid", e))?;
+            json["structure"] = json!(structure_name(search.structure));
             json["points"] = json!(r.points);
-            json["solutions"] = Value::Array(r.solutions.iter().map(point_json).collect());
-            json["best"] = r.best.as_ref().map_or(Value::Null, point_json);
-            json["nearest"] = r.nearest.as_ref().map_or(Value::Null, point_json);
+            json["solutions"] = Value::Array(r.solutions.iter().map(pid_point_json).collect());
+            json["best"] = r.best.as_ref().map_or(Value::Null, pid_point_json);
+            json["nearest"] = r.nearest.as_ref().map_or(Value::Null, pid_point_json);
             let _ = writeln!(
                 text,
-                "grid K (s + a)^2/s: {} points, {} meet the specifications",
+                "grid {}: {} points, {} meet the specifications",
+                structure_name(search.structure),
                 r.points,
                 r.solutions.len()
             );
-            let show = |label: &str, p: &GridPoint, text: &mut String| {
-                let _ = writeln!(
-                    text,
-                    "{label}: K = {}, a = {}: overshoot {} %, settling {} s, IAE {}",
-                    out::fmt_num(p.k),
-                    out::fmt_num(p.a),
-                    out::fmt_num(p.metrics.overshoot),
-                    p.metrics.settling_time.map_or("-".into(), out::fmt_num),
-                    out::fmt_num(p.metrics.iae)
-                );
-            };
             if let Some(b) = &r.best {
-                show("best", b, &mut text);
+                show_point("best", b, &mut text);
             }
             if let Some(n) = &r.nearest {
-                show("no point meets them; nearest", n, &mut text);
+                show_point("no point meets them; nearest", n, &mut text);
             }
+            Vec::new()
+        }
+        Method::Optimize(search) => {
+            let plant_ss = match spec.fopdt {
+                Some(_) => None,
+                None => Some(the_plant(&doc, None, model)?),
+            };
+            let plant: LoopPlant = match (&spec.fopdt, &plant_ss) {
+                (Some(f), _) => f.into(),
+                (None, Some(m)) => m.into(),
+                (None, None) => unreachable_plant(&doc)?,
+            };
+            // The start: the grid's best (or nearest), else the Ziegler-Nichols PID of
+            // the FOPDT (given or fitted), whose Ti = 4 Td is also a K (s + a)^2/s.
+            let (start, from) = match search.axes {
+                Some(_) => {
+                    let r =
+                        run_grid(plant, search, &spec.eval).map_err(|e| lib("design.grid", e))?;
+                    json["points"] = json!(r.points);
+                    let p = r
+                        .best
+                        .or(r.nearest)
+                        .ok_or_else(|| doc.err("design.grid", "has no point to start from"))?;
+                    (p.p.gains, "grid")
+                }
+                None => {
+                    let f = fopdt()?;
+                    let t = tune_fopdt(tiller::design::Rule::ZieglerNichols, &f)
+                        .map_err(|e| lib("design.fopdt", e))?;
+                    let g = t
+                        .pid
+                        .ok_or_else(|| doc.err("design", "no Ziegler-Nichols PID to start from"))?;
+                    (g, "zn")
+                }
+            };
+            let r = optimize_pid(
+                plant,
+                search.structure,
+                &start,
+                &search.specs,
+                search.criterion,
+                &spec.eval,
+                600,
+            )
+            .map_err(|e| lib("design", e))?;
+            let pt = Pt {
+                p: r.point,
+                ka: match search.structure {
+                    Structure::KA => ka_of(&r.point.gains),
+                    Structure::Pid => None,
+                },
+            };
+            let p = pid_point_json(&pt);
+            json["structure"] = json!(structure_name(search.structure));
+            json["start"] = json!({"from": from, "kc": out::num(start.kc), "ti": start.ti.map_or(Value::Null, out::num), "td": start.td.map_or(Value::Null, out::num)});
+            json["evaluations"] = json!(r.evaluations);
+            json["best"] = if r.feasible { p.clone() } else { Value::Null };
+            json["solutions"] = if r.feasible { json!([p]) } else { json!([]) };
+            json["nearest"] = if r.feasible { Value::Null } else { p };
+            let _ = writeln!(
+                text,
+                "optimize {} (Nelder-Mead from the {} start, {} evaluations):",
+                structure_name(search.structure),
+                from,
+                r.evaluations
+            );
+            show_point(
+                if r.feasible {
+                    "best"
+                } else {
+                    "no point met the specifications; nearest"
+                },
+                &pt,
+                &mut text,
+            );
             Vec::new()
         }
     };
@@ -467,9 +542,116 @@ fn controller_json(c: &PidGains, m: &LoopMetrics) -> Value {
     })
 }
 
-fn point_json(p: &GridPoint) -> Value {
-    let mut v = metrics_json(&p.metrics);
-    v["k"] = out::num(p.k);
-    v["a"] = out::num(p.a);
+fn structure_name(s: Structure) -> &'static str {
+    match s {
+        Structure::KA => "k(s+a)^2/s",
+        Structure::Pid => "pid",
+    }
+}
+
+/// A point of a grid or an optimisation: the PID, and its K and a when it is a K (s + a)^2/s.
+#[derive(Clone, Copy)]
+struct Pt {
+    p: PidPoint,
+    ka: Option<(f64, f64)>,
+}
+
+/// A point: its metrics, the controller as kc, ti, td and, for K (s + a)^2/s, K and a.
+fn pid_point_json(pt: &Pt) -> Value {
+    let mut v = metrics_json(&pt.p.metrics);
+    let g = pt.p.gains;
+    if let Some((k, a)) = pt.ka {
+        v["k"] = out::num(k);
+        v["a"] = out::num(a);
+    }
+    v["kc"] = out::num(g.kc);
+    v["ti"] = g.ti.map_or(Value::Null, out::num);
+    v["td"] = g.td.map_or(Value::Null, out::num);
     v
+}
+
+/// K and a of a PID with Ti = 4 Td (Kc = 2aK, Ti = 2/a, Td = 1/(2a)).
+fn ka_of(g: &PidGains) -> Option<(f64, f64)> {
+    match (g.ti, g.td) {
+        (Some(ti), Some(td)) if (ti - 4.0 * td).abs() <= 1e-9 * ti => Some((g.kc * td, 2.0 / ti)),
+        _ => None,
+    }
+}
+
+fn show_point(label: &str, pt: &Pt, text: &mut String) {
+    let (p, g) = (&pt.p, pt.p.gains);
+    if let Some((k, a)) = pt.ka {
+        let _ = write!(
+            text,
+            "{label}: K = {}, a = {} (",
+            out::fmt_num(k),
+            out::fmt_num(a)
+        );
+    } else {
+        let _ = write!(text, "{label}: (");
+    }
+    let _ = writeln!(
+        text,
+        "Kc = {}, Ti = {} s, Td = {} s): overshoot {} %, settling {} s, IAE {}",
+        out::fmt_num(g.kc),
+        g.ti.map_or("-".into(), out::fmt_num),
+        g.td.map_or("-".into(), out::fmt_num),
+        out::fmt_num(p.metrics.overshoot),
+        p.metrics.settling_time.map_or("-".into(), out::fmt_num),
+        out::fmt_num(p.metrics.iae)
+    );
+}
+
+fn unreachable_plant<T>(doc: &Doc) -> Result<T, CliError> {
+    Err(doc.err(
+        "design.fopdt",
+        "missing: this tuning needs a plant, the [model] or fopdt = { k, t, l }",
+    ))
+}
+
+/// The grid of `search` (its axes must be given), every point as a PID.
+fn run_grid(
+    plant: LoopPlant,
+    search: &Search,
+    o: &tiller::design::LoopOptions,
+) -> Result<GridResult<Pt>, tiller::DesignError> {
+    match search.axes {
+        Some(GridAxes::KA { k, a }) => {
+            let r = grid_k_a(plant, k, a, &search.specs, search.criterion, o)?;
+            let conv = |p: &GridPoint| -> Pt {
+                Pt {
+                    p: PidPoint {
+                        gains: PidGains::from_k_a(p.k, p.a).unwrap_or(PidGains {
+                            kc: f64::NAN,
+                            ti: None,
+                            td: None,
+                        }),
+                        metrics: p.metrics,
+                    },
+                    ka: Some((p.k, p.a)),
+                }
+            };
+            Ok(GridResult {
+                solutions: r.solutions.iter().map(conv).collect(),
+                best: r.best.as_ref().map(conv),
+                nearest: r.nearest.as_ref().map(conv),
+                points: r.points,
+            })
+        }
+        Some(GridAxes::Pid { kc, ti, td }) => {
+            let r = grid_pid(plant, kc, ti, td, &search.specs, search.criterion, o)?;
+            let conv = |p: &PidPoint| Pt { p: *p, ka: None };
+            Ok(GridResult {
+                solutions: r.solutions.iter().map(conv).collect(),
+                best: r.best.as_ref().map(conv),
+                nearest: r.nearest.as_ref().map(conv),
+                points: r.points,
+            })
+        }
+        None => Err(tiller::DesignError::Parameter {
+            name: "grid",
+            value: f64::NAN,
+            need: "[design.grid] axes",
+        }),
+    }
 }

@@ -3,7 +3,7 @@
 
 use super::{Doc, Table};
 use crate::error::CliError;
-use tiller::design::{Criterion, GridRange, LoopOptions, LoopShapeOptions, Rule, Specs};
+use tiller::design::{Criterion, GridRange, LoopOptions, LoopShapeOptions, Rule, Specs, Structure};
 use tiller::plants::Fopdt;
 
 /// The tuning methods `tuning =` and `tiller tune --method` accept in this version.
@@ -19,6 +19,7 @@ pub const METHODS: &[&str] = &[
     "loopshape",
     "robust",
     "grid",
+    "optimize",
 ];
 
 /// The keys a PID `[design]` may carry.
@@ -57,17 +58,44 @@ pub enum Method {
         /// The bound on the peak sensitivity.
         ms_max: f64,
     },
-    /// The grid over K (s + a)²/s.
-    Grid {
+    /// The grid over K (s + a)²/s or over general PID gains.
+    Grid(Search),
+    /// Nelder–Mead from the grid's best point (or the Ziegler–Nichols PID).
+    Optimize(Search),
+}
+
+/// The axes of a grid search.
+#[derive(Clone, Copy, Debug)]
+pub enum GridAxes {
+    /// K and a of K (s + a)²/s.
+    KA {
         /// K axis.
         k: GridRange,
         /// a axis.
         a: GridRange,
-        /// Specifications.
-        specs: Specs,
-        /// Ranking of the feasible points.
-        criterion: Criterion,
     },
+    /// Kc, Ti, Td of the ideal PID.
+    Pid {
+        /// Kc axis.
+        kc: GridRange,
+        /// Ti axis.
+        ti: GridRange,
+        /// Td axis.
+        td: GridRange,
+    },
+}
+
+/// A grid search's or an optimisation's structure, axes, specifications and criterion.
+#[derive(Clone, Copy, Debug)]
+pub struct Search {
+    /// K (s + a)²/s or the ideal PID.
+    pub structure: Structure,
+    /// The grid (`None`: the optimiser starts from the Ziegler–Nichols PID).
+    pub axes: Option<GridAxes>,
+    /// Specifications.
+    pub specs: Specs,
+    /// Ranking of the feasible points.
+    pub criterion: Criterion,
 }
 
 /// A PID `[design]`.
@@ -171,7 +199,9 @@ pub fn parse_pid(
     };
     let eval = parse_eval(doc, pade_order)?;
     let (name, method) = if given == "grid" {
-        ("grid", parse_grid(&t)?)
+        ("grid", Method::Grid(parse_search(&t, true)?))
+    } else if given == "optimize" {
+        ("optimize", Method::Optimize(parse_search(&t, false)?))
     } else if given == "robust" {
         let ms_max = t.number("ms_max")?.unwrap_or(1.4);
         if !(ms_max > 1.0 && ms_max.is_finite()) {
@@ -304,46 +334,79 @@ fn parse_eval(doc: &Doc, pade_order: usize) -> Result<LoopOptions, CliError> {
 }
 
 /// `structure`, `[design.grid]`, `[design.specs]`, `criterion` of a grid search.
-fn parse_grid(t: &Table) -> Result<Method, CliError> {
-    match t.string("structure")? {
-        None | Some("k(s+a)^2/s") => {}
+/// `structure`, `[design.grid]` (required for a grid, optional for the optimiser),
+/// `[design.specs]`, `criterion` of a grid search or an optimisation.
+fn parse_search(t: &Table, grid_required: bool) -> Result<Search, CliError> {
+    let structure = match t.string("structure")? {
+        None | Some("k(s+a)^2/s") => Structure::KA,
+        Some("pid") => Structure::Pid,
         Some(s) => {
             return Err(t.err(
                 "structure",
-                format!("\"{s}\" is not a grid structure of this version (k(s+a)^2/s)"),
+                format!("unknown \"{s}\" (one of: k(s+a)^2/s, pid)"),
             ));
         }
-    }
-    let g = t.table("grid")?.ok_or_else(|| {
-        t.err(
-            "grid",
-            "missing: [design.grid] with k and a as { from, to, step }",
-        )
-    })?;
-    g.only(&["k", "a"])?;
-    let range = |k: &str| -> Result<GridRange, CliError> {
-        let r = g
-            .table(k)?
-            .ok_or_else(|| g.err(k, "missing: { from, to, step }"))?;
-        r.only(&["from", "to", "step"])?;
-        let get = |x: &str| r.number(x)?.ok_or_else(|| r.err(x, "missing"));
-        let gr = GridRange {
-            from: get("from")?,
-            to: get("to")?,
-            step: get("step")?,
-        };
-        if gr.step <= 0.0 {
-            return Err(r.err("step", format!("must be > 0, got {}", gr.step)));
-        }
-        if gr.to < gr.from {
-            return Err(r.err("to", format!("is below from ({} < {})", gr.to, gr.from)));
-        }
-        if (gr.to - gr.from) / gr.step > 1e6 {
-            return Err(r.err("step", "gives over 10^6 points"));
-        }
-        Ok(gr)
     };
-    let (k, a) = (range("k")?, range("a")?);
+    let names: &[&str] = match structure {
+        Structure::KA => &["k", "a"],
+        Structure::Pid => &["kc", "ti", "td"],
+    };
+    let axes = match t.table("grid")? {
+        None if grid_required => {
+            return Err(t.err(
+                "grid",
+                format!(
+                    "missing: [design.grid] with {} as {{ from, to, step }}",
+                    names.join(", ")
+                ),
+            ));
+        }
+        None => None,
+        Some(g) => {
+            g.only(names)?;
+            let range = |k: &str| -> Result<GridRange, CliError> {
+                let r = g
+                    .table(k)?
+                    .ok_or_else(|| g.err(k, "missing: { from, to, step }"))?;
+                r.only(&["from", "to", "step"])?;
+                let get = |x: &str| r.number(x)?.ok_or_else(|| r.err(x, "missing"));
+                let gr = GridRange {
+                    from: get("from")?,
+                    to: get("to")?,
+                    step: get("step")?,
+                };
+                if gr.step <= 0.0 {
+                    return Err(r.err("step", format!("must be > 0, got {}", gr.step)));
+                }
+                if gr.to < gr.from {
+                    return Err(r.err("to", format!("is below from ({} < {})", gr.to, gr.from)));
+                }
+                if (gr.to - gr.from) / gr.step > 1e6 {
+                    return Err(r.err("step", "gives over 10^6 points"));
+                }
+                Ok(gr)
+            };
+            Some(match structure {
+                Structure::KA => GridAxes::KA {
+                    k: range("k")?,
+                    a: range("a")?,
+                },
+                Structure::Pid => {
+                    let (kc, ti, td) = (range("kc")?, range("ti")?, range("td")?);
+                    if ti.from <= 0.0 {
+                        return Err(g.err(
+                            "ti.from",
+                            format!("must be > 0 (an integral time), got {}", ti.from),
+                        ));
+                    }
+                    if td.from < 0.0 {
+                        return Err(g.err("td.from", format!("must be >= 0, got {}", td.from)));
+                    }
+                    GridAxes::Pid { kc, ti, td }
+                }
+            })
+        }
+    };
     let mut specs = Specs::default();
     if let Some(s) = t.table("specs")? {
         s.only(&["max_overshoot", "min_overshoot", "max_settling_time"])?;
@@ -363,9 +426,9 @@ fn parse_grid(t: &Table) -> Result<Method, CliError> {
             ));
         }
     };
-    Ok(Method::Grid {
-        k,
-        a,
+    Ok(Search {
+        structure,
+        axes,
         specs,
         criterion,
     })

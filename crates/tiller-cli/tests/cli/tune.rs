@@ -275,3 +275,65 @@ fn robust_tuning_keeps_ms_within_the_bound() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn ogata_grid_and_the_optimiser() {
+    // The Ogata listing: the same 11 feasible (K, a) as scipy.signal.step on each closed
+    // loop (sampled at 1 ms over 20 s), the best by IAE K = 5, a = 0.8 (14.853 %, 2.219 s).
+    golden("tune_ogata_grid", &["tune", &data("ogata_grid.toml"), "--json"]);
+    let v = json_of(&["tune", &data("ogata_grid.toml"), "--json"]);
+    let num = |x: &serde_json::Value| x.as_f64().unwrap();
+    let got: Vec<(f64, f64)> = v["solutions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| (num(&p["k"]), num(&p["a"])))
+        .collect();
+    let want = [
+        (3.0, 1.0), (3.2, 0.9), (3.4, 0.9), (3.6, 0.9), (3.8, 0.9), (4.0, 0.9),
+        (4.2, 0.8), (4.4, 0.8), (4.6, 0.8), (4.8, 0.8), (5.0, 0.8),
+    ];
+    assert_eq!(got.len(), want.len(), "{got:?}");
+    for (g, w) in got.iter().zip(&want) {
+        assert!((g.0 - w.0).abs() < 1e-9 && (g.1 - w.1).abs() < 1e-9, "{got:?}");
+    }
+    let best = &v["best"];
+    assert!((num(&best["overshoot"]) - 14.853).abs() < 0.01);
+    assert!((num(&best["settling_time"]) - 2.219).abs() < 0.01);
+    // The optimiser from the grid's best: still within the specs, no worse by IAE.
+    let o = json_of(&["tune", &data("ogata_grid.toml"), "--method", "optimize", "--json"]);
+    assert_eq!(o["start"]["from"], "grid");
+    let ob = &o["best"];
+    assert!(num(&ob["iae"]) <= num(&best["iae"]));
+    assert!(num(&ob["overshoot"]) <= 15.0 && num(&ob["overshoot"]) >= 10.0);
+    assert!(num(&ob["settling_time"]) <= 3.0);
+    assert_eq!(o["solutions"].as_array().unwrap().len(), 1);
+}
+
+#[test]
+fn general_pid_grid_and_its_errors() {
+    let base = "[design]\nkind = \"pid\"\ntuning = \"grid\"\nstructure = \"pid\"\nfopdt = { k = 1.0, t = 1.0, l = 0.5 }\n[design.grid]\nkc = { from = 0.5, to = 1.5, step = 0.5 }\nti = { from = 0.8, to = 1.2, step = 0.4 }\ntd = { from = 0.0, to = 0.2, step = 0.2 }\n[design.specs]\nmax_overshoot = 20.0\n[simulation]\nts = 0.01\n";
+    let p = bad("tune-pidgrid.toml", base);
+    let v = json_of(&["tune", p.to_str().unwrap(), "--json"]);
+    assert_eq!(v["structure"], "pid");
+    assert_eq!(v["points"], 12);
+    let b = &v["best"];
+    assert!(b["kc"].is_number() && b["k"].is_null());
+    assert!(b["overshoot"].as_f64().unwrap() <= 20.0);
+    let run = |name: &str, text: &str, want: &str| fails(name, text, &["tune"], 2, want);
+    run(
+        "tune-ti0.toml",
+        &base.replace("ti = { from = 0.8", "ti = { from = 0.0"),
+        "design.grid.ti.from: must be > 0",
+    );
+    run(
+        "tune-structure.toml",
+        &base.replace("structure = \"pid\"", "structure = \"pi\""),
+        "design.structure: unknown \"pi\"",
+    );
+    run(
+        "tune-pidgrid-ka.toml",
+        &base.replace("kc = {", "k = {"),
+        "design.grid.k: unknown key",
+    );
+}

@@ -17,11 +17,12 @@ pub use lq::{Lq, dlqr, dlqr_with, lqr, lqr_sys, lqr_with};
 pub use lqg::{LqgDesign, lqg_velocity};
 pub use pid::{
     Criterion, DEFAULT_PI_PHASE_DEG, DEFAULT_PID_PHASE_DEG, DampingPi, GridPoint, GridRange,
-    GridResult, LoopMetrics, LoopOptions, LoopShape, LoopShapeOptions, MAX_LOOP_SAMPLES, Minimum,
-    PidGains, RobustOptions, RobustRow, RobustTuning, Rule, RuleTuning, ShapedPid, Specs,
-    damping_pi, fopdt_from_model, grid_k_a, load_disturbance_metrics, loopshape,
-    model_step_metrics, nelder_mead, pid_step_metrics, robust_pid, tune_fopdt, ultimate_fopdt,
-    zeta_from_overshoot, ziegler_nichols_closed,
+    GridResult, LoopMetrics, LoopOptions, LoopPlant, LoopShape, LoopShapeOptions, MAX_LOOP_SAMPLES,
+    Minimum, Optimum, PidGains, PidPoint, RobustOptions, RobustRow, RobustTuning, Rule, RuleTuning,
+    ShapedPid, Specs, Structure, damping_pi, fopdt_from_model, grid_k_a, grid_pid,
+    load_disturbance_metrics, loopshape, model_step_metrics, nelder_mead, optimize_pid,
+    pid_step_metrics, robust_pid, tune_fopdt, ultimate_fopdt, zeta_from_overshoot,
+    ziegler_nichols_closed,
 };
 pub use runtime::Runtime;
 pub use tracking::{Dlqti, Lqi, dlqt_i, lqi};

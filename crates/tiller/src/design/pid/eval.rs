@@ -8,6 +8,38 @@ use crate::error::DesignError;
 use crate::lti::{Domain, StateSpace, Tf, tf2ss};
 use crate::metrics::{StepInfoOptions, step_info};
 use crate::plants::Fopdt;
+/// The plant of a grid search or optimisation: the FOPDT of [`pid_step_metrics`], or any
+/// continuous SISO model as [`model_step_metrics`] closes the loop around it.
+#[derive(Clone, Copy, Debug)]
+pub enum LoopPlant<'a> {
+    /// K e^(−Ls)/(T s + 1), the delay by Padé.
+    Fopdt(&'a Fopdt),
+    /// A continuous SISO model, its delay by Padé.
+    Model(&'a StateSpace),
+}
+
+impl<'a> From<&'a Fopdt> for LoopPlant<'a> {
+    fn from(f: &'a Fopdt) -> Self {
+        LoopPlant::Fopdt(f)
+    }
+}
+
+impl<'a> From<&'a StateSpace> for LoopPlant<'a> {
+    fn from(s: &'a StateSpace) -> Self {
+        LoopPlant::Model(s)
+    }
+}
+
+impl LoopPlant<'_> {
+    /// The unit set-point step metrics of the PID `c` around this plant.
+    pub fn step_metrics(&self, c: &PidGains, o: &LoopOptions) -> Result<LoopMetrics> {
+        match self {
+            LoopPlant::Fopdt(f) => pid_step_metrics(f, c, o),
+            LoopPlant::Model(m) => model_step_metrics(m, c, o),
+        }
+    }
+}
+
 /// The longest step response [`pid_step_metrics`] samples (t_final/ts).
 pub const MAX_LOOP_SAMPLES: usize = 10_000_000;
 
@@ -302,21 +334,64 @@ pub struct GridPoint {
     pub metrics: LoopMetrics,
 }
 
-/// The answer of [`grid_k_a`].
+/// One point of [`grid_pid`] or [`optimize_pid`]: an ideal PID and its metrics.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PidPoint {
+    /// The controller.
+    pub gains: PidGains,
+    /// Its closed-loop step metrics.
+    pub metrics: LoopMetrics,
+}
+
+/// The answer of [`grid_k_a`] (points [`GridPoint`]) and [`grid_pid`] ([`PidPoint`]).
 #[derive(Clone, Debug, PartialEq)]
-pub struct GridResult {
-    /// Every point meeting the specifications, in grid order (K outer, a inner).
-    pub solutions: Vec<GridPoint>,
+pub struct GridResult<P = GridPoint> {
+    /// Every point meeting the specifications, in grid order (first axis outermost).
+    pub solutions: Vec<P>,
     /// The feasible point with the lowest criterion (ties to the first in grid order).
-    pub best: Option<GridPoint>,
+    pub best: Option<P>,
     /// With no feasible point, the closest miss (smallest summed relative violation).
-    pub nearest: Option<GridPoint>,
+    pub nearest: Option<P>,
     /// Points evaluated.
     pub points: usize,
 }
 
+/// Ranks evaluated points: the feasible ones, the best, the nearest miss.
+fn rank<P: Copy>(
+    evaluated: Vec<P>,
+    metrics: impl Fn(&P) -> LoopMetrics,
+    specs: &Specs,
+    criterion: Criterion,
+) -> GridResult<P> {
+    let solutions: Vec<P> = evaluated
+        .iter()
+        .filter(|p| specs.met(&metrics(p)))
+        .copied()
+        .collect();
+    let pick = |v: &[P], f: &dyn Fn(&P) -> f64| {
+        v.iter()
+            .copied()
+            .enumerate()
+            .min_by(|x, y| f(&x.1).total_cmp(&f(&y.1)).then(x.0.cmp(&y.0)))
+            .map(|(_, p)| p)
+    };
+    let best = pick(&solutions, &|p| criterion.of(&metrics(p)));
+    let nearest = if solutions.is_empty() {
+        pick(&evaluated, &|p| specs.miss(&metrics(p)))
+    } else {
+        None
+    };
+    GridResult {
+        solutions,
+        best,
+        nearest,
+        points: evaluated.len(),
+    }
+}
+
 /// The bench thesis's computational optimisation: every Gc = K (s + a)²/s on the grid,
-/// evaluated as [`pid_step_metrics`] evaluates a tuned controller, in parallel; the
+/// evaluated as [`pid_step_metrics`] (a FOPDT) or [`model_step_metrics`] (any model)
+/// evaluate a tuned controller, in parallel; the
 /// feasible points, the best by `criterion` and, when none is feasible, the nearest miss.
 ///
 /// ```
@@ -331,8 +406,8 @@ pub struct GridResult {
 /// assert!(r.solutions.iter().any(|p| p.k == 2.6 && (p.a - 1.2).abs() < 1e-12));
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
-pub fn grid_k_a(
-    plant: &Fopdt,
+pub fn grid_k_a<'a>(
+    plant: impl Into<LoopPlant<'a>>,
     k: GridRange,
     a: GridRange,
     specs: &Specs,
@@ -340,6 +415,7 @@ pub fn grid_k_a(
     o: &LoopOptions,
 ) -> Result<GridResult> {
     use rayon::prelude::*;
+    let plant = plant.into();
     let (ks, as_) = (k.values("grid.k")?, a.values("grid.a")?);
     let pts: Vec<(f64, f64)> = ks
         .iter()
@@ -348,32 +424,215 @@ pub fn grid_k_a(
     let evaluated: Vec<GridPoint> = pts
         .par_iter()
         .map(|&(k, a)| {
-            let metrics = pid_step_metrics(plant, &PidGains::from_k_a(k, a)?, o)?;
+            let metrics = plant.step_metrics(&PidGains::from_k_a(k, a)?, o)?;
             Ok(GridPoint { k, a, metrics })
         })
         .collect::<Result<_>>()?;
-    let solutions: Vec<GridPoint> = evaluated
-        .iter()
-        .filter(|p| specs.met(&p.metrics))
-        .copied()
-        .collect();
-    let pick = |v: &[GridPoint], f: &dyn Fn(&GridPoint) -> f64| {
-        v.iter()
-            .copied()
-            .enumerate()
-            .min_by(|x, y| f(&x.1).total_cmp(&f(&y.1)).then(x.0.cmp(&y.0)))
-            .map(|(_, p)| p)
+    Ok(rank(evaluated, |p| p.metrics, specs, criterion))
+}
+
+/// The grid search over general PID gains (`structure = "pid"`): every Kc (1 + 1/(Ti s) +
+/// Td s) with Kc, Ti, Td on their grids (Kc outermost, Td innermost), evaluated and ranked
+/// as [`grid_k_a`]. Ti must stay positive; Td = 0 is a PI.
+///
+/// ```
+/// use tiller::design::{Criterion, GridRange, LoopOptions, Specs, grid_pid};
+/// use tiller::plants::Fopdt;
+/// let g = Fopdt::new(1.0, 1.0, 0.5)?;
+/// let r = grid_pid(
+///     &g,
+///     GridRange { from: 0.5, to: 1.5, step: 0.5 },
+///     GridRange { from: 0.8, to: 1.2, step: 0.4 },
+///     GridRange { from: 0.0, to: 0.2, step: 0.2 },
+///     &Specs { max_overshoot: Some(20.0), ..Specs::default() },
+///     Criterion::Iae,
+///     &LoopOptions { ts: 0.01, ..LoopOptions::default() },
+/// )?;
+/// assert_eq!(r.points, 12);
+/// assert!(r.best.unwrap().metrics.overshoot <= 20.0);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub fn grid_pid<'a>(
+    plant: impl Into<LoopPlant<'a>>,
+    kc: GridRange,
+    ti: GridRange,
+    td: GridRange,
+    specs: &Specs,
+    criterion: Criterion,
+    o: &LoopOptions,
+) -> Result<GridResult<PidPoint>> {
+    use rayon::prelude::*;
+    let plant = plant.into();
+    let (kcs, tis, tds) = (
+        kc.values("grid.kc")?,
+        ti.values("grid.ti")?,
+        td.values("grid.td")?,
+    );
+    if tis[0] <= 0.0 {
+        return Err(DesignError::Parameter {
+            name: "grid.ti.from",
+            value: tis[0],
+            need: "an integral time > 0",
+        });
+    }
+    if tds[0] < 0.0 {
+        return Err(DesignError::Parameter {
+            name: "grid.td.from",
+            value: tds[0],
+            need: "a derivative time >= 0",
+        });
+    }
+    let total = kcs.len() * tis.len() * tds.len();
+    if total > 10_000_000 {
+        return Err(DesignError::Parameter {
+            name: "grid",
+            value: total as f64,
+            need: "at most 10⁷ points",
+        });
+    }
+    let mut pts: Vec<PidGains> = Vec::with_capacity(total);
+    for &kc in &kcs {
+        for &ti in &tis {
+            for &td in &tds {
+                pts.push(PidGains {
+                    kc,
+                    ti: Some(ti),
+                    td: Some(td),
+                });
+            }
+        }
+    }
+    let evaluated: Vec<PidPoint> = pts
+        .par_iter()
+        .map(|g| {
+            Ok(PidPoint {
+                gains: *g,
+                metrics: plant.step_metrics(g, o)?,
+            })
+        })
+        .collect::<Result<_>>()?;
+    Ok(rank(evaluated, |p| p.metrics, specs, criterion))
+}
+
+/// The controller structure of [`optimize_pid`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Structure {
+    /// The bench thesis's K (s + a)²/s (two parameters).
+    KA,
+    /// The ideal PID Kc (1 + 1/(Ti s) + Td s) (three parameters).
+    Pid,
+}
+
+/// The answer of [`optimize_pid`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Optimum {
+    /// The best point found: feasible when `feasible`, else the least violating.
+    pub point: PidPoint,
+    /// Whether it meets the specifications.
+    pub feasible: bool,
+    /// Loop evaluations.
+    pub evaluations: usize,
+}
+
+/// The continuous optimiser: Nelder–Mead ([`super::nelder_mead`]) from `start` over the
+/// logarithms of the structure's parameters (K and a, or Kc, Ti and Td), minimising the
+/// criterion plus a penalty 10³·(the start's criterion)·(summed relative violation of the
+/// specs); an unstable loop is refused. Each point is evaluated as [`pid_step_metrics`]
+/// evaluates a tuned controller. The best feasible point evaluated is returned (so the
+/// answer is never worse than a feasible start); without one, the least violating. At
+/// most `max_evals` evaluations.
+///
+/// ```
+/// use tiller::design::{Criterion, LoopOptions, PidGains, Specs, Structure, optimize_pid};
+/// use tiller::plants::Fopdt;
+/// let g = Fopdt::new(0.6365, 3.7412, 0.85)?;
+/// let specs = Specs { max_overshoot: Some(15.0), ..Specs::default() };
+/// let o = LoopOptions { ts: 0.01, ..LoopOptions::default() };
+/// let start = PidGains::from_k_a(2.0, 1.0)?;
+/// let r = optimize_pid(&g, Structure::KA, &start, &specs, Criterion::Iae, &o, 300)?;
+/// assert!(r.feasible && r.point.metrics.overshoot <= 15.0);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub fn optimize_pid<'a>(
+    plant: impl Into<LoopPlant<'a>>,
+    structure: Structure,
+    start: &PidGains,
+    specs: &Specs,
+    criterion: Criterion,
+    o: &LoopOptions,
+    max_evals: usize,
+) -> Result<Optimum> {
+    let (ti, td) = match (start.ti, start.td) {
+        (Some(ti), Some(td)) if ti > 0.0 && td > 0.0 && start.kc > 0.0 => (ti, td),
+        _ => {
+            return Err(DesignError::Parameter {
+                name: "start",
+                value: start.kc,
+                need: "a PID start with Kc > 0, Ti > 0 and Td > 0",
+            });
+        }
     };
-    let best = pick(&solutions, &|p| criterion.of(&p.metrics));
-    let nearest = if solutions.is_empty() {
-        pick(&evaluated, &|p| specs.miss(&p.metrics))
-    } else {
-        None
+    let x0 = match structure {
+        // Kc Td = K and Kc/Ti = K a² (PidGains::from_k_a): a = √(1/(Ti Td)).
+        Structure::KA => vec![(start.kc * td).ln(), (1.0 / (ti * td)).sqrt().ln()],
+        Structure::Pid => vec![start.kc.ln(), ti.ln(), td.ln()],
     };
-    Ok(GridResult {
-        solutions,
-        best,
-        nearest,
-        points: evaluated.len(),
+    let gains = |x: &[f64]| -> Result<PidGains> {
+        match structure {
+            Structure::KA => PidGains::from_k_a(x[0].exp(), x[1].exp()),
+            Structure::Pid => Ok(PidGains {
+                kc: x[0].exp(),
+                ti: Some(x[1].exp()),
+                td: Some(x[2].exp()),
+            }),
+        }
+    };
+    let plant = plant.into();
+    let eval = |g: &PidGains| plant.step_metrics(g, o).ok().filter(|m| m.stable);
+    let m0 = eval(&gains(&x0)?);
+    let scale = m0.map_or(1.0, |m| criterion.of(&m)).abs().max(1e-12);
+    let penalty = 1e3 * scale;
+    let mut best: Option<(PidPoint, bool, f64)> = None;
+    let mut f = |x: &[f64]| {
+        let Ok(g) = gains(x) else {
+            return f64::INFINITY;
+        };
+        let Some(m) = eval(&g) else {
+            return f64::INFINITY;
+        };
+        let miss = specs.miss(&m);
+        let c = criterion.of(&m);
+        let feasible = miss == 0.0;
+        // Feasible points rank by the criterion, infeasible ones by their violation.
+        let better = match &best {
+            None => true,
+            Some((_, bf, bv)) => match (feasible, *bf) {
+                (true, false) => true,
+                (true, true) => c < *bv,
+                (false, false) => miss < *bv,
+                (false, true) => false,
+            },
+        };
+        if better {
+            let v = if feasible { c } else { miss };
+            best = Some((
+                PidPoint {
+                    gains: g,
+                    metrics: m,
+                },
+                feasible,
+                v,
+            ));
+        }
+        c + penalty * miss
+    };
+    let m = super::nelder_mead(&mut f, &x0, 0.1, 1e-8, 1e-6, max_evals);
+    let (point, feasible, _) = best.ok_or(DesignError::Unreachable(
+        "no stable loop was found from the start point".into(),
+    ))?;
+    Ok(Optimum {
+        point,
+        feasible,
+        evaluations: m.evaluations,
     })
 }

@@ -17,8 +17,9 @@ mod robust;
 
 pub use damping::{DampingPi, damping_pi, zeta_from_overshoot};
 pub use eval::{
-    Criterion, GridPoint, GridRange, GridResult, LoopMetrics, LoopOptions, MAX_LOOP_SAMPLES, Specs,
-    grid_k_a, model_step_metrics, pid_step_metrics,
+    Criterion, GridPoint, GridRange, GridResult, LoopMetrics, LoopOptions, LoopPlant,
+    MAX_LOOP_SAMPLES, Optimum, PidPoint, Specs, Structure, grid_k_a, grid_pid, model_step_metrics,
+    optimize_pid, pid_step_metrics,
 };
 pub use fit::fopdt_from_model;
 pub use loopshape::{
