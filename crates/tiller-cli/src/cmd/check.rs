@@ -50,7 +50,9 @@ fn computed(path: &Path, doc: &Doc) -> Result<Map<String, Value>, CliError> {
             got.insert("tf_den".into(), out::grid(&g.dens()));
         }
     }
-    if doc.root.contains_key("design") {
+    if super::design::is_pid(doc)? {
+        pid_keys(path, doc, &mut got)?;
+    } else if doc.root.contains_key("design") {
         let d = design_doc(doc)?;
         if let Value::Object(m) = d.json() {
             for (k, v) in m {
@@ -100,6 +102,56 @@ fn computed(path: &Path, doc: &Doc) -> Result<Map<String, Value>, CliError> {
     Ok(got)
 }
 
+/// What a PID file computes: the file's own tuning (`tuning`, as `tiller tune` reports it)
+/// and every rule table on its FOPDT, by rule name (`zn`, `zn_closed`, `cc`, `cc_thesis`,
+/// `simc`, `amigo`, `imc`), each `{p, pi, pid}` of `{kc, ti, td}`.
+fn pid_keys(path: &Path, doc: &Doc, got: &mut Map<String, Value>) -> Result<(), CliError> {
+    let tuned = super::tune::run_tune(path, None, crate::file::pid::Overrides::default())?.json;
+    got.insert("tuning".into(), tuned.clone());
+    if let Some(f) = tuned.get("fopdt").filter(|f| f.is_object()) {
+        let num = |k: &str| f[k].as_f64().unwrap_or(f64::NAN);
+        let plant = tiller::plants::Fopdt::new(num("k"), num("t"), num("l"))
+            .map_err(|e| CliError::at(&doc.file, "design.fopdt", e))?;
+        for rule in tiller::design::Rule::ALL {
+            let t = tiller::design::tune_fopdt(rule, &plant)
+                .map_err(|e| CliError::at(&doc.file, "design.fopdt", e))?;
+            let row = |g: Option<tiller::design::PidGains>| {
+                g.map_or(Value::Null, |g| {
+                    json!({"kc": out::num(g.kc), "ti": g.ti.map_or(Value::Null, out::num), "td": g.td.map_or(Value::Null, out::num)})
+                })
+            };
+            got.insert(
+                rule.name().replace('-', "_"),
+                json!({"p": row(t.p), "pi": row(t.pi), "pid": row(t.pid)}),
+            );
+        }
+    }
+    Ok(())
+}
+
+/// `got` reduced to the keys of `want` where `want` is a table (recursively), so a
+/// published table of some fields compares with tiller's fuller one; `None` when a key
+/// `want` has is missing from `got`.
+fn project(want: &Value, got: &Value) -> Option<Value> {
+    match (want, got) {
+        (Value::Object(w), Value::Object(g)) => {
+            let mut m = Map::new();
+            for (k, wv) in w {
+                m.insert(k.clone(), project(wv, g.get(k)?)?);
+            }
+            Some(Value::Object(m))
+        }
+        (Value::Array(w), Value::Array(g)) if w.len() == g.len() => Some(Value::Array(
+            w.iter()
+                .zip(g)
+                .map(|(a, b)| project(a, b))
+                .collect::<Option<_>>()?,
+        )),
+        (Value::Object(_), _) => None,
+        _ => Some(got.clone()),
+    }
+}
+
 /// The numbers of a value, flattened, with its shape; `None` when it holds a non-number.
 fn flatten(v: &Value, shape: &mut Vec<usize>, out: &mut Vec<f64>, depth: usize) -> Option<()> {
     match v {
@@ -113,6 +165,13 @@ fn flatten(v: &Value, shape: &mut Vec<usize>, out: &mut Vec<f64>, depth: usize) 
             }
             for it in items {
                 flatten(it, shape, out, depth + 1)?;
+            }
+            Some(())
+        }
+        // A table's numbers in key order (both sides are projected to the same keys).
+        Value::Object(m) => {
+            for v in m.values() {
+                flatten(v, shape, out, depth + 1)?;
             }
             Some(())
         }
@@ -240,6 +299,14 @@ fn compare(e: &Expectation, got: Option<&Value>) -> Row {
     let Some(g) = got else {
         return row("unchecked", None, "not computed by tiller".into());
     };
+    let Some(projected) = project(&e.want, g) else {
+        return row(
+            "unchecked",
+            None,
+            "tiller's value lacks a field of the published table".into(),
+        );
+    };
+    let g = &projected;
     let (mut ws, mut wv, mut gs, mut gv) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     if flatten(&e.want, &mut ws, &mut wv, 0).is_none() {
         return row("unchecked", None, "not a number or array of numbers".into());

@@ -87,10 +87,22 @@ impl Designed {
 /// Runs the command.
 pub fn run(path: &Path) -> Result<Output, CliError> {
     let doc = Doc::load(path)?;
+    // A PID [design] is a tuning: the same report as `tiller tune FILE`.
+    if is_pid(&doc)? {
+        return super::tune::run_tune(path, None, crate::file::pid::Overrides::default());
+    }
     let d = design_doc(&doc)?;
     Ok(Output {
         json: d.json(),
         text: d.text(&doc.file),
+    })
+}
+
+/// Whether the file's `[design]` has `kind = "pid"`.
+pub fn is_pid(doc: &Doc) -> Result<bool, CliError> {
+    Ok(match doc.table("design")? {
+        Some(dt) => crate::file::Table::new(doc, "design", dt).string("kind")? == Some("pid"),
+        None => false,
     })
 }
 

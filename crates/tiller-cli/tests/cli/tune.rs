@@ -280,7 +280,10 @@ fn robust_tuning_keeps_ms_within_the_bound() {
 fn ogata_grid_and_the_optimiser() {
     // The Ogata listing: the same 11 feasible (K, a) as scipy.signal.step on each closed
     // loop (sampled at 1 ms over 20 s), the best by IAE K = 5, a = 0.8 (14.853 %, 2.219 s).
-    golden("tune_ogata_grid", &["tune", &data("ogata_grid.toml"), "--json"]);
+    golden(
+        "tune_ogata_grid",
+        &["tune", &data("ogata_grid.toml"), "--json"],
+    );
     let v = json_of(&["tune", &data("ogata_grid.toml"), "--json"]);
     let num = |x: &serde_json::Value| x.as_f64().unwrap();
     let got: Vec<(f64, f64)> = v["solutions"]
@@ -290,18 +293,36 @@ fn ogata_grid_and_the_optimiser() {
         .map(|p| (num(&p["k"]), num(&p["a"])))
         .collect();
     let want = [
-        (3.0, 1.0), (3.2, 0.9), (3.4, 0.9), (3.6, 0.9), (3.8, 0.9), (4.0, 0.9),
-        (4.2, 0.8), (4.4, 0.8), (4.6, 0.8), (4.8, 0.8), (5.0, 0.8),
+        (3.0, 1.0),
+        (3.2, 0.9),
+        (3.4, 0.9),
+        (3.6, 0.9),
+        (3.8, 0.9),
+        (4.0, 0.9),
+        (4.2, 0.8),
+        (4.4, 0.8),
+        (4.6, 0.8),
+        (4.8, 0.8),
+        (5.0, 0.8),
     ];
     assert_eq!(got.len(), want.len(), "{got:?}");
     for (g, w) in got.iter().zip(&want) {
-        assert!((g.0 - w.0).abs() < 1e-9 && (g.1 - w.1).abs() < 1e-9, "{got:?}");
+        assert!(
+            (g.0 - w.0).abs() < 1e-9 && (g.1 - w.1).abs() < 1e-9,
+            "{got:?}"
+        );
     }
     let best = &v["best"];
     assert!((num(&best["overshoot"]) - 14.853).abs() < 0.01);
     assert!((num(&best["settling_time"]) - 2.219).abs() < 0.01);
     // The optimiser from the grid's best: still within the specs, no worse by IAE.
-    let o = json_of(&["tune", &data("ogata_grid.toml"), "--method", "optimize", "--json"]);
+    let o = json_of(&[
+        "tune",
+        &data("ogata_grid.toml"),
+        "--method",
+        "optimize",
+        "--json",
+    ]);
     assert_eq!(o["start"]["from"], "grid");
     let ob = &o["best"];
     assert!(num(&ob["iae"]) <= num(&best["iae"]));
@@ -336,4 +357,31 @@ fn general_pid_grid_and_its_errors() {
         &base.replace("kc = {", "k = {"),
         "design.grid.k: unknown key",
     );
+}
+
+#[test]
+fn design_and_check_accept_pid_files() {
+    // `tiller design` on kind = "pid" reports the tuning, as `tiller tune` does.
+    let d = json_of(&["design", BENCH, "--json"]);
+    let t = json_of(&["tune", BENCH, "--json"]);
+    assert_eq!(d, t);
+    // `tiller check` holds Tables 9 and 13 (L = 0.3 T) to the file's tolerance through
+    // [expected.map] (zn_03 -> zn, cc_03 -> cc_thesis); the L = 0.4 T ones stay unchecked.
+    let r = tiller(&["check", BENCH, "--json"]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let v: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
+    let with = |status: &str| -> Vec<String> {
+        v["results"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|r| r["status"] == status)
+            .map(|r| r["key"].as_str().unwrap().to_string())
+            .collect()
+    };
+    assert_eq!(with("match"), vec!["cc_03", "zn_03"]);
+    assert_eq!(v["matched"], 2);
+    assert!(v["missed"].as_array().unwrap().is_empty());
+    let unchecked = with("unchecked");
+    assert!(unchecked.contains(&"zn_04".to_string()));
 }
