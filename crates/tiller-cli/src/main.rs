@@ -156,6 +156,20 @@ enum Command {
     Margins {
         /// Model file: the open loop.
         file: PathBuf,
+        /// Draw the Nyquist diagram and |S|, |T| to this PNG or SVG file.
+        #[arg(long)]
+        plot: Option<PathBuf>,
+    },
+    /// Root locus of the [model] as the open loop L: the closed-loop poles of 1 + k L = 0.
+    Rlocus {
+        /// Model file: the open loop.
+        file: PathBuf,
+        /// Number of gains (0, then log-spaced).
+        #[arg(long, default_value_t = 400)]
+        points: usize,
+        /// Draw the branches to this PNG or SVG file.
+        #[arg(long)]
+        plot: Option<PathBuf>,
     },
     /// A decoupler for a two-input two-output pair of the [model] (simplified, ideal or
     /// inverted), the decoupled loops Q = G D and the steady-state relative gain array.
@@ -336,7 +350,10 @@ fn run(cli: &Cli) -> Result<Output, CliError> {
             },
             plot.as_deref(),
         ),
-        Command::Margins { file } => cmd::freq::run_margins(file),
+        Command::Margins { file, plot } => cmd::freq::run_margins(file, plot.as_deref()),
+        Command::Rlocus { file, points, plot } => {
+            cmd::freq::run_rlocus(file, *points, plot.as_deref())
+        }
         Command::Decouple {
             file,
             method,

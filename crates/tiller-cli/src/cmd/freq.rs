@@ -235,9 +235,13 @@ fn margins_json(m: &Margins, all: &AllMargins, pk: &Peaks) -> Value {
     })
 }
 
-/// `tiller margins FILE`: gain, phase and delay margins of the `[model]` as the open loop,
-/// with the sensitivity peaks Ms and Mt.
-pub fn run_margins(path: &Path) -> Result<Output, CliError> {
+/// `tiller margins FILE [--plot PATH]`: gain, phase and delay margins of the `[model]` as
+/// the open loop, with the sensitivity peaks Ms and Mt; the plot is the Nyquist diagram and
+/// |S|, |T| over frequency.
+pub fn run_margins(path: &Path, plot_to: Option<&Path>) -> Result<Output, CliError> {
+    if let Some(p) = plot_to {
+        plot::check_extension(p).map_err(|e| CliError::usage(format!("--plot: {e}")))?;
+    }
     let (doc, sys) = load(path)?;
     let num = |e| CliError::at(&doc.file, "model", e);
     let all = allmargin(&sys).map_err(num)?;
@@ -292,6 +296,217 @@ pub fn run_margins(path: &Path) -> Result<Output, CliError> {
             "(the delay's phase crossovers were searched up to {} rad/s)",
             out::fmt_num(all.searched_to)
         );
+    }
+    if let Some(p) = plot_to {
+        let fig = margins_figure(&doc.file, &sys, &m, &pk).map_err(num)?;
+        plot::plane_plot(p, &fig)
+            .map_err(|e| CliError::usage(format!("--plot: {}: {e}", p.display())))?;
+    }
+    Ok(Output { json, text })
+}
+
+fn series(
+    name: impl Into<String>,
+    pts: Vec<(f64, f64)>,
+    colour: Option<usize>,
+    kind: &'static str,
+) -> plot::PlaneSeries {
+    plot::PlaneSeries {
+        name: name.into(),
+        pts,
+        colour,
+        kind,
+    }
+}
+
+/// The Nyquist diagram (L(jω) for ω ≥ 0, its mirror, the unit circle and −1) in a window
+/// around the critical point, and |S|, |T| in dB.
+fn margins_figure(
+    file: &str,
+    sys: &StateSpace,
+    m: &Margins,
+    pk: &Peaks,
+) -> Result<plot::PlaneFigure, tiller::ModelError> {
+    let auto = default_frequencies(sys, 2);
+    let w = logspace(auto[0] / 100.0, auto[1] * 10.0, 4000);
+    let l = tiller::analysis::freqresp(sys, &w)?.channel(0, 0);
+    // The window: the critical point and the curve where |L| <= 10, at least ±2.
+    let r = l
+        .iter()
+        .map(|z| z.norm())
+        .filter(|x| *x <= 10.0)
+        .fold(2.0f64, f64::max)
+        * 1.1;
+    let keep = |z: &tiller::c64| z.norm() <= 3.0 * r;
+    let pos: Vec<(f64, f64)> = l.iter().filter(|z| keep(z)).map(|z| (z.re, z.im)).collect();
+    let neg: Vec<(f64, f64)> = l
+        .iter()
+        .filter(|z| keep(z))
+        .map(|z| (z.re, -z.im))
+        .collect();
+    let circle: Vec<(f64, f64)> = (0..=200)
+        .map(|k| {
+            let t = k as f64 * std::f64::consts::TAU / 200.0;
+            (t.cos(), t.sin())
+        })
+        .collect();
+    let nyq = plot::PlanePanel {
+        caption: format!(
+            "Nyquist: GM {} dB, PM {} deg",
+            m.gm_db.map_or("inf".into(), |g| format!("{g:.2}")),
+            m.pm_deg.map_or("inf".into(), |p| format!("{p:.2}"))
+        ),
+        x_desc: "Re L",
+        y_desc: "Im L",
+        x_log: false,
+        series: vec![
+            series("L(jw), w >= 0", pos, Some(0), "line"),
+            series("w <= 0", neg, Some(0), "dashed"),
+            series("|L| = 1", circle, None, "dashed"),
+            series("-1", vec![(-1.0, 0.0)], Some(1), "cross"),
+        ],
+        range: Some(((-r, r), (-r, r))),
+    };
+    let lw: Vec<f64> = w.iter().map(|x| x.log10()).collect();
+    let db = |f: &dyn Fn(tiller::c64) -> f64| -> Vec<(f64, f64)> {
+        lw.iter()
+            .zip(&l)
+            .map(|(x, z)| (*x, 20.0 * f(*z).log10()))
+            .collect()
+    };
+    let s_db = db(&|z| 1.0 / (1.0 + z).norm());
+    let t_db = db(&|z| (z / (1.0 + z)).norm());
+    let span = (lw[0], lw[lw.len() - 1]);
+    let ms_db = 20.0 * pk.ms.log10();
+    // |T| falls without bound: the panel shows 40 dB below the peaks.
+    let top = s_db
+        .iter()
+        .chain(&t_db)
+        .map(|p| p.1)
+        .fold(f64::NEG_INFINITY, f64::max)
+        + 3.0;
+    let sens_range = Some((span, (top - 43.0, top)));
+    // Points below the window are left out (plotters would draw them on its edge).
+    let s_db: Vec<(f64, f64)> = s_db.into_iter().filter(|p| p.1 >= top - 43.0).collect();
+    let t_db: Vec<(f64, f64)> = t_db.into_iter().filter(|p| p.1 >= top - 43.0).collect();
+    let sens = plot::PlanePanel {
+        caption: format!("sensitivity: Ms = {:.3}, Mt = {:.3}", pk.ms, pk.mt),
+        x_desc: "frequency (rad/s)",
+        y_desc: "dB",
+        x_log: true,
+        series: vec![
+            series("|S|", s_db, Some(0), "line"),
+            series("|T|", t_db, Some(1), "line"),
+            series("Ms", vec![(span.0, ms_db), (span.1, ms_db)], None, "dashed"),
+        ],
+        range: sens_range,
+    };
+    Ok(plot::PlaneFigure {
+        title: format!("margins: {file}"),
+        panels: vec![nyq, sens],
+    })
+}
+
+/// `tiller rlocus FILE [--points N] [--plot PATH]`: the root locus of the `[model]` as the
+/// open loop under negative feedback k·L.
+pub fn run_rlocus(path: &Path, points: usize, plot_to: Option<&Path>) -> Result<Output, CliError> {
+    if let Some(p) = plot_to {
+        plot::check_extension(p).map_err(|e| CliError::usage(format!("--plot: {e}")))?;
+    }
+    if points < 2 {
+        return Err(CliError::usage(format!(
+            "--points: need at least 2, got {points}"
+        )));
+    }
+    let (doc, sys) = load(path)?;
+    let r = tiller::analysis::rlocus(&sys, None, points)
+        .map_err(|e| CliError::at(&doc.file, "model", e))?;
+    let json = json!({
+        "gains": out::vec(&r.gains),
+        "poles": r.poles.iter().map(|p| out::complexes(p)).collect::<Vec<_>>(),
+        "open_loop_poles": out::complexes(&r.open_poles),
+        "zeros": out::complexes(&r.zeros),
+        "ts": sys.ts().map_or(Value::Null, out::num),
+    });
+    let mut text = format!(
+        "{}: root locus of 1 + k L = 0, {} gains from 0 to {}\nopen-loop poles: {}\nzeros: {}\n",
+        doc.file,
+        r.gains.len(),
+        out::fmt_num(r.gains[r.gains.len() - 1]),
+        r.open_poles
+            .iter()
+            .map(|&z| out::fmt_complex(z))
+            .collect::<Vec<_>>()
+            .join(", "),
+        if r.zeros.is_empty() {
+            "none".into()
+        } else {
+            r.zeros
+                .iter()
+                .map(|&z| out::fmt_complex(z))
+                .collect::<Vec<_>>()
+                .join(", ")
+        }
+    );
+    // Where a branch first leaves the stability region, between two gains of the grid.
+    let domain = sys.domain();
+    let stable = |ps: &Vec<tiller::c64>| ps.iter().all(|&p| domain.is_stable_pole(p));
+    if let Some(i) = (1..r.poles.len()).find(|&i| stable(&r.poles[i - 1]) && !stable(&r.poles[i])) {
+        let _ = writeln!(
+            text,
+            "the closed loop becomes unstable between k = {} and k = {}",
+            out::fmt_num(r.gains[i - 1]),
+            out::fmt_num(r.gains[i])
+        );
+    }
+    if let Some(p) = plot_to {
+        let nb = r.poles.first().map_or(0, Vec::len);
+        let mut ser: Vec<plot::PlaneSeries> = (0..nb)
+            .map(|b| {
+                let pts = r
+                    .poles
+                    .iter()
+                    .filter_map(|ps| ps.get(b).map(|z| (z.re, z.im)))
+                    .collect();
+                series(format!("branch {}", b + 1), pts, Some(b), "line")
+            })
+            .collect();
+        if domain.is_discrete() {
+            let circle: Vec<(f64, f64)> = (0..=200)
+                .map(|k| {
+                    let t = k as f64 * std::f64::consts::TAU / 200.0;
+                    (t.cos(), t.sin())
+                })
+                .collect();
+            ser.push(series("|z| = 1", circle, None, "dashed"));
+        }
+        ser.push(series(
+            "poles",
+            r.open_poles.iter().map(|z| (z.re, z.im)).collect(),
+            None,
+            "cross",
+        ));
+        if !r.zeros.is_empty() {
+            ser.push(series(
+                "zeros",
+                r.zeros.iter().map(|z| (z.re, z.im)).collect(),
+                None,
+                "circle",
+            ));
+        }
+        let fig = plot::PlaneFigure {
+            title: format!("root locus: {}", doc.file),
+            panels: vec![plot::PlanePanel {
+                caption: "closed-loop poles of 1 + k L".into(),
+                x_desc: "real",
+                y_desc: "imaginary",
+                x_log: false,
+                series: ser,
+                range: None,
+            }],
+        };
+        plot::plane_plot(p, &fig)
+            .map_err(|e| CliError::usage(format!("--plot: {}: {e}", p.display())))?;
     }
     Ok(Output { json, text })
 }

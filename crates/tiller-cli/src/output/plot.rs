@@ -136,6 +136,10 @@ const COLOURS: [RGBColor; 6] = [
 enum Stroke {
     Solid,
     Dashed,
+    /// Points marked ×, not joined (open-loop poles, the critical point).
+    Cross,
+    /// Points marked ○ (zeros).
+    Circle,
 }
 
 type Series = (String, Vec<(f64, f64)>, RGBColor, Stroke);
@@ -229,16 +233,21 @@ fn panel<DB: DrawingBackend>(
         .map_err(e)?;
     let style_of = |colour: RGBColor, stroke: Stroke| {
         let width = match stroke {
-            Stroke::Solid => 2 * k,
+            Stroke::Solid | Stroke::Cross | Stroke::Circle => 2 * k,
             Stroke::Dashed => (3 * k).div_ceil(2),
         };
         ShapeStyle::from(colour).stroke_width(width)
     };
     for (i, (name, pts, colour, stroke)) in series.into_iter().enumerate() {
         let style = style_of(colour, stroke);
+        let size = px(5);
         match stroke {
             Stroke::Solid => chart.draw_series(LineSeries::new(pts, style)),
             Stroke::Dashed => chart.draw_series(DashedLineSeries::new(pts, px(7), px(5), style)),
+            Stroke::Cross => chart.draw_series(pts.into_iter().map(|p| Cross::new(p, size, style))),
+            Stroke::Circle => {
+                chart.draw_series(pts.into_iter().map(|p| Circle::new(p, size, style)))
+            }
         }
         .map_err(e)?;
         // The legend entry in the column beside the plot: a stroke sample and the name.
@@ -247,12 +256,19 @@ fn panel<DB: DrawingBackend>(
         let pieces = match stroke {
             Stroke::Solid => vec![(0, seg)],
             Stroke::Dashed => vec![(0, px(10)), (px(16), seg)],
+            Stroke::Cross | Stroke::Circle => vec![],
         };
         for (a, b) in pieces {
             legend_area
                 .draw(&PathElement::new(vec![(x + a, y), (x + b, y)], style))
                 .map_err(e)?;
         }
+        match stroke {
+            Stroke::Cross => legend_area.draw(&Cross::new((x + seg / 2, y), size, style)),
+            Stroke::Circle => legend_area.draw(&Circle::new((x + seg / 2, y), size, style)),
+            _ => Ok(()),
+        }
+        .map_err(e)?;
         legend_area
             .draw(&Text::new(
                 name,
@@ -558,6 +574,93 @@ impl Figure for BodeFigure<'_> {
         root.present().map_err(e)?;
         Ok(())
     }
+}
+
+/// One curve or marker set of a [`PlaneFigure`] panel.
+pub struct PlaneSeries {
+    /// Legend name.
+    pub name: String,
+    /// The points (x, y).
+    pub pts: Vec<(f64, f64)>,
+    /// Colour index (0–5), or `None` for grey.
+    pub colour: Option<usize>,
+    /// `line`, `dashed`, `cross` or `circle`.
+    pub kind: &'static str,
+}
+
+/// One panel of a [`PlaneFigure`].
+pub struct PlanePanel {
+    /// Caption.
+    pub caption: String,
+    /// Horizontal axis label.
+    pub x_desc: &'static str,
+    /// Vertical axis label.
+    pub y_desc: &'static str,
+    /// Whether x holds log₁₀ of a frequency (ticks labelled with the frequency).
+    pub x_log: bool,
+    /// The series.
+    pub series: Vec<PlaneSeries>,
+    /// The plotted ranges (x, y), or `None` for the data's.
+    pub range: Option<((f64, f64), (f64, f64))>,
+}
+
+/// A figure of panels of curves and markers on linear (or log-frequency) axes: Nyquist
+/// diagrams, root loci, sensitivity magnitudes.
+pub struct PlaneFigure {
+    /// Figure title.
+    pub title: String,
+    /// The panels, stacked.
+    pub panels: Vec<PlanePanel>,
+}
+
+impl Figure for PlaneFigure {
+    fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, Shift>, k: u32) -> Result<(), String> {
+        let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
+        root.fill(&WHITE).map_err(e)?;
+        let root = root
+            .titled(&self.title, ("sans-serif", (20 * k) as i32))
+            .map_err(e)?;
+        let areas = root.split_evenly((self.panels.len().max(1), 1));
+        for (p, area) in self.panels.iter().zip(&areas) {
+            let xs: Vec<f64> = p
+                .series
+                .iter()
+                .flat_map(|s| s.pts.iter().map(|q| q.0))
+                .collect();
+            let ys: Vec<f64> = p
+                .series
+                .iter()
+                .flat_map(|s| s.pts.iter().map(|q| q.1))
+                .collect();
+            let (xr, yr) = p.range.unwrap_or((range(&[&xs]), range(&[&ys])));
+            let series = p
+                .series
+                .iter()
+                .map(|s| {
+                    let colour = s.colour.map_or(RGBColor(120, 120, 120), |c| COLOURS[c % 6]);
+                    let stroke = match s.kind {
+                        "dashed" => Stroke::Dashed,
+                        "cross" => Stroke::Cross,
+                        "circle" => Stroke::Circle,
+                        _ => Stroke::Solid,
+                    };
+                    (s.name.clone(), s.pts.clone(), colour, stroke)
+                })
+                .collect();
+            let x = XAxis {
+                desc: p.x_desc,
+                log: p.x_log,
+            };
+            panel(area, k, &p.caption, x, p.y_desc, xr, yr, series)?;
+        }
+        root.present().map_err(e)?;
+        Ok(())
+    }
+}
+
+/// Writes a [`PlaneFigure`] to `path` (PNG or SVG by the extension).
+pub fn plane_plot(path: &Path, fig: &PlaneFigure) -> Result<(), String> {
+    render(path, (1000, 420 * fig.panels.len().max(1) as u32 + 40), fig)
 }
 
 /// Writes a Bode figure to `path` (PNG or SVG by the extension).

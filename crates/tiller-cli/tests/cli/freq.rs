@@ -182,3 +182,44 @@ fn decouple_the_usv_pair() {
         assert!(r.stderr.contains(needle), "{args:?}: {}", r.stderr);
     }
 }
+
+#[test]
+fn rlocus_and_margin_plots() {
+    let dir = std::env::temp_dir().join(format!("tiller-rlocus-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let f = dir.join("l.toml");
+    std::fs::write(&f, "[model]\nnum = [1.0]\nden = [1.0, 3.0, 2.0, 0.0]\n").unwrap();
+    let png = dir.join("rl.png");
+    let r = tiller(&[
+        "rlocus",
+        f.to_str().unwrap(),
+        "--points",
+        "200",
+        "--plot",
+        png.to_str().unwrap(),
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert!(
+        r.stdout.contains("becomes unstable between"),
+        "{}",
+        r.stdout
+    );
+    assert_eq!(&std::fs::read(&png).unwrap()[1..4], b"PNG");
+    let r = tiller(&["rlocus", f.to_str().unwrap(), "--points", "50", "--json"]);
+    let v: Value = serde_json::from_str(&r.stdout).unwrap();
+    assert_eq!(v["gains"].as_array().unwrap().len(), 50);
+    assert_eq!(v["poles"][0].as_array().unwrap().len(), 3);
+    let svg = dir.join("m.svg");
+    let r = tiller(&[
+        "margins",
+        "crates/tiller-cli/tests/data/loop_fopdt.toml",
+        "--plot",
+        svg.to_str().unwrap(),
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert!(std::fs::read_to_string(&svg).unwrap().contains("Nyquist"));
+    let r = tiller(&["rlocus", "crates/tiller-cli/tests/data/loop_fopdt.toml"]);
+    assert_eq!(r.code, 2);
+    assert!(r.stderr.contains("pade"), "{}", r.stderr);
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -1,7 +1,7 @@
 //! Structural analysis: controllability and observability matrices and ranks, PBH
 //! stabilisability and detectability, pole damping; frequency response ([`freqresp`],
 //! [`bode`], [`sigma`], [`nyquist`]) and the stability margins of a loop ([`margin`],
-//! [`allmargin`], [`sensitivity_peaks`]).
+//! [`allmargin`], [`sensitivity_peaks`]) and its root locus ([`rlocus`]).
 //!
 //! Rank tolerance: by default MATLAB's `rank` rule, `max(rows, cols) · eps · σ_max`, on the
 //! singular values of the matrix tested. For controllability matrices of lightly damped or
@@ -10,6 +10,7 @@
 
 mod freq;
 mod margins;
+mod rlocus;
 
 pub use freq::{
     Bode, FreqEval, FreqResponse, bode, default_frequencies, freqresp, logspace, nyquist, sigma,
@@ -18,6 +19,7 @@ pub use margins::{
     AllMargins, Crossing, Margins, Peaks, allmargin, allmargin_tf, margin, margin_tf,
     sensitivity_peaks, sensitivity_peaks_tf,
 };
+pub use rlocus::{RootLocus, rlocus};
 
 use crate::c64;
 use crate::error::{ModelError, Result};

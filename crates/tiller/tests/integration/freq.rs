@@ -297,3 +297,51 @@ proptest! {
         prop_assert!(peaks.mt >= mt * (1.0 - 1e-12) && peaks.mt <= mt * (1.0 + 1e-3), "mt {} vs {}", peaks.mt, mt);
     }
 }
+
+#[test]
+fn root_locus_crossing_and_branches() {
+    use tiller::analysis::rlocus;
+    // L = 1/(s (s + 1)(s + 2)): s³ + 3s² + 2s + k = 0 has roots ±j√2 at k = 6 (Routh).
+    let l = ss(&[1.0], &[1.0, 3.0, 2.0, 0.0], Domain::Continuous);
+    let r = rlocus(&l, Some(&[0.0, 6.0]), 0).unwrap();
+    let at6 = &r.poles[1];
+    assert!(
+        at6.iter()
+            .any(|p| (p.re + 3.0).abs() < 1e-9 && p.im.abs() < 1e-9)
+    );
+    assert_eq!(
+        at6.iter()
+            .filter(|p| p.re.abs() < 1e-9 && (p.im.abs() - 2f64.sqrt()).abs() < 1e-9)
+            .count(),
+        2
+    );
+    // The default gains: 0 first, then increasing; the branches continuous (no jump larger
+    // than the locus moves between neighbouring gains would allow).
+    let r = rlocus(&l, None, 400).unwrap();
+    assert_eq!(r.gains[0], 0.0);
+    assert!(r.gains.windows(2).all(|w| w[1] > w[0]));
+    for b in 0..3 {
+        for k in 1..r.poles.len() {
+            let step = (r.poles[k][b] - r.poles[k - 1][b]).norm();
+            let scale = 1.0 + r.poles[k][b].norm();
+            assert!(step < 0.2 * scale, "branch {b} jumps at k = {}", r.gains[k]);
+        }
+    }
+    // A discrete loop's delay z⁻² adds two poles at the origin.
+    let ld = ss(&[0.5], &[1.0, -0.5], Domain::Discrete(0.1))
+        .with_delays(Some(vec![2.0]), None)
+        .unwrap();
+    let r = rlocus(&ld, Some(&[0.0, 1.0]), 0).unwrap();
+    assert_eq!(r.open_poles.len(), 3);
+    // A continuous delay is refused.
+    let lc = ss(&[1.0], &[1.0, 1.0], Domain::Continuous)
+        .with_delays(Some(vec![1.0]), None)
+        .unwrap();
+    assert!(
+        rlocus(&lc, None, 10)
+            .unwrap_err()
+            .to_string()
+            .contains("pade")
+    );
+    assert!(rlocus(&l, Some(&[1.0, 0.5]), 0).is_err());
+}
