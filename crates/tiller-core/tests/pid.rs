@@ -2,20 +2,10 @@
 //! thesis's eq. (2.47) and the USV thesis's incremental PI, with limits, coefficient
 //! changes, resets, f32 against f64 and bad arguments.
 
-use tiller_core::{Controller, IncrementalPi, IncrementalPid};
+mod common;
 
-/// A small deterministic generator: uniform in (−0.5, 0.5).
-fn seq(seed: u64, n: usize) -> Vec<f64> {
-    let mut s = seed;
-    (0..n)
-        .map(|_| {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5
-        })
-        .collect()
-}
+use common::seq;
+use tiller_core::{Controller, IncrementalPi, IncrementalPid};
 
 /// u(k) = sat(u(k−1) + q0 e(k) + q1 e(k−1) + q2 e(k−2)), e = r − y, from zero memory.
 fn pid_law(q: [f64; 3], r: &[f64], y: &[f64], lim: Option<(f64, f64)>, u0: f64) -> Vec<f64> {

@@ -2,19 +2,10 @@
 //! implementation): set-point weights, the derivative filter, the three anti-windup
 //! choices, bumpless parameter changes and resets, f32 against f64, bad parameters.
 
-use tiller_core::{AntiWindup, Controller, Pid, PidParams};
+mod common;
 
-fn seq(seed: u64, n: usize) -> Vec<f64> {
-    let mut s = seed;
-    (0..n)
-        .map(|_| {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5
-        })
-        .collect()
-}
+use common::seq;
+use tiller_core::{AntiWindup, Controller, Pid, PidParams};
 
 #[derive(Clone, Copy)]
 enum Aw {

@@ -2,7 +2,6 @@
 
 use super::Output;
 use crate::error::CliError;
-use crate::file::{Doc, parse_model};
 use crate::output as out;
 use serde_json::json;
 use std::fmt::Write;
@@ -11,12 +10,7 @@ use tiller::analysis::{ctrb_rank, damping, obsv_rank};
 
 /// Runs the command.
 pub fn run(path: &Path) -> Result<Output, CliError> {
-    let doc = Doc::load(path)?;
-    let spec = parse_model(&doc)?;
-    let sys = spec
-        .model
-        .to_ss()
-        .map_err(|e| CliError::at(&doc.file, "model", e))?;
+    let (doc, sys) = super::load_model(path)?;
     let num = |e| CliError::at(&doc.file, "model", e);
     let poles = sys.poles().map_err(num)?;
     let dc = sys.dcgain();

@@ -5,7 +5,6 @@
 use super::Output;
 use super::convert::{tf_json, tf_text};
 use crate::error::CliError;
-use crate::file::{Doc, parse_model};
 use crate::output as out;
 use serde_json::{Value, json};
 use std::fmt::Write;
@@ -41,10 +40,8 @@ pub fn run(
             "--method: unknown decoupler \"{method}\" (one of: simplified, ideal, inverted)"
         ))
     })?;
-    let doc = Doc::load(path)?;
-    let spec = parse_model(&doc)?;
+    let (doc, sys) = super::load_model(path)?;
     let at = |e| CliError::at(&doc.file, "model", e);
-    let sys = spec.model.to_ss().map_err(at)?;
     if sys.has_delay() {
         return Err(doc.err(
             "model",

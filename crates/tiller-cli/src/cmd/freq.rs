@@ -4,7 +4,6 @@
 
 use super::Output;
 use crate::error::CliError;
-use crate::file::{Doc, parse_model};
 use crate::output::{self as out, plot};
 use serde_json::{Value, json};
 use std::fmt::Write;
@@ -24,16 +23,6 @@ pub struct Grid {
     pub wmax: Option<f64>,
     /// Number of log-spaced points.
     pub points: usize,
-}
-
-fn load(path: &Path) -> Result<(Doc, StateSpace), CliError> {
-    let doc = Doc::load(path)?;
-    let spec = parse_model(&doc)?;
-    let sys = spec
-        .model
-        .to_ss()
-        .map_err(|e| CliError::at(&doc.file, "model", e))?;
-    Ok((doc, sys))
 }
 
 /// The grid: `--wmin`/`--wmax` where given, else the automatic range's ends.
@@ -67,7 +56,7 @@ pub fn run_bode(path: &Path, grid: Grid, plot_to: Option<&Path>) -> Result<Outpu
     if let Some(p) = plot_to {
         plot::check_extension(p).map_err(|e| CliError::usage(format!("--plot: {e}")))?;
     }
-    let (doc, sys) = load(path)?;
+    let (doc, sys) = super::load_model(path)?;
     let num = |e| CliError::at(&doc.file, "model", e);
     let w = frequencies(&sys, grid)?;
     let b = bode(&sys, &w).map_err(num)?;
@@ -242,7 +231,7 @@ pub fn run_margins(path: &Path, plot_to: Option<&Path>) -> Result<Output, CliErr
     if let Some(p) = plot_to {
         plot::check_extension(p).map_err(|e| CliError::usage(format!("--plot: {e}")))?;
     }
-    let (doc, sys) = load(path)?;
+    let (doc, sys) = super::load_model(path)?;
     let num = |e| CliError::at(&doc.file, "model", e);
     let all = allmargin(&sys).map_err(num)?;
     let m = margin(&sys).map_err(num)?;
@@ -418,7 +407,7 @@ pub fn run_rlocus(path: &Path, points: usize, plot_to: Option<&Path>) -> Result<
             "--points: need at least 2, got {points}"
         )));
     }
-    let (doc, sys) = load(path)?;
+    let (doc, sys) = super::load_model(path)?;
     let r = tiller::analysis::rlocus(&sys, None, points)
         .map_err(|e| CliError::at(&doc.file, "model", e))?;
     let json = json!({

@@ -22,3 +22,17 @@ pub struct Output {
     /// The readable text printed otherwise.
     pub text: String,
 }
+
+/// The file's `[model]` as a state-space model, with the loaded document (for its name and
+/// keyed errors).
+pub(crate) fn load_model(
+    path: &std::path::Path,
+) -> Result<(crate::file::Doc, tiller::lti::StateSpace), crate::error::CliError> {
+    let doc = crate::file::Doc::load(path)?;
+    let spec = crate::file::parse_model(&doc)?;
+    let sys = spec
+        .model
+        .to_ss()
+        .map_err(|e| crate::error::CliError::at(&doc.file, "model", e))?;
+    Ok((doc, sys))
+}

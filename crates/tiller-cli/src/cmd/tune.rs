@@ -146,10 +146,7 @@ pub fn run_tune(
                     ));
                 }
                 json[name] = controller_json(&c, &m);
-                if let Some(ts) = spec.ts {
-                    let qs = c.q(ts).map_err(|e| lib("design.ts", e))?;
-                    q.insert(name.into(), out::vec(&qs));
-                }
+                insert_q(&mut q, name, &c, spec.ts).map_err(|e| lib("design.ts", e))?;
                 let opt = |x: Option<f64>| x.map_or("-".into(), out::fmt_num);
                 let _ = writeln!(
                     text,
@@ -278,26 +275,17 @@ pub fn run_tune(
                         name.to_uppercase()
                     ));
                 }
-                let mut v = controller_json(&c, &m);
-                let (kp, ki, kd) = c.parallel();
-                for (k, x) in [
-                    ("kp", out::num(kp)),
-                    ("ki", out::num(ki)),
-                    ("kd", out::num(kd)),
-                    ("iae_load", out::num(row.iae_load)),
-                    ("ms", out::num(row.ms)),
-                    ("seed", json!(row.seed)),
-                    ("seed_iae_load", out::num(row.seed_iae)),
-                ] {
-                    v[k] = x;
-                }
-                json[name] = v;
-                if let Some(ts) = spec.ts {
-                    q.insert(
-                        name.into(),
-                        out::vec(&c.q(ts).map_err(|e| lib("design.ts", e))?),
-                    );
-                }
+                json[name] = row_json(
+                    &c,
+                    &m,
+                    [
+                        ("iae_load", out::num(row.iae_load)),
+                        ("ms", out::num(row.ms)),
+                        ("seed", json!(row.seed)),
+                        ("seed_iae_load", out::num(row.seed_iae)),
+                    ],
+                );
+                insert_q(&mut q, name, &c, spec.ts).map_err(|e| lib("design.ts", e))?;
                 let f = |x: Option<f64>| x.map_or("-".into(), out::fmt_num);
                 let _ = writeln!(
                     text,
@@ -364,28 +352,19 @@ pub fn run_tune(
                 if !m.stable {
                     warnings.push(format!("the {} loop is unstable", name.to_uppercase()));
                 }
-                let mut v = controller_json(&c, &m);
-                let (kp, ki, kd) = c.parallel();
                 let opt = |x: Option<f64>| x.map_or(Value::Null, out::num);
-                for (k, x) in [
-                    ("kp", out::num(kp)),
-                    ("ki", out::num(ki)),
-                    ("kd", out::num(kd)),
-                    ("design_wc", out::num(row.design_wc)),
-                    ("wc", opt(row.wc)),
-                    ("pm", opt(row.pm_deg)),
-                    ("gm_db", opt(row.gm_db)),
-                    ("ms", out::num(row.ms)),
-                ] {
-                    v[k] = x;
-                }
-                json[name] = v;
-                if let Some(ts) = spec.ts {
-                    q.insert(
-                        name.into(),
-                        out::vec(&c.q(ts).map_err(|e| lib("design.ts", e))?),
-                    );
-                }
+                json[name] = row_json(
+                    &c,
+                    &m,
+                    [
+                        ("design_wc", out::num(row.design_wc)),
+                        ("wc", opt(row.wc)),
+                        ("pm", opt(row.pm_deg)),
+                        ("gm_db", opt(row.gm_db)),
+                        ("ms", out::num(row.ms)),
+                    ],
+                );
+                insert_q(&mut q, name, &c, spec.ts).map_err(|e| lib("design.ts", e))?;
                 let f = |x: Option<f64>| x.map_or("-".into(), out::fmt_num);
                 let _ = writeln!(
                     text,
@@ -540,6 +519,33 @@ fn controller_json(c: &PidGains, m: &LoopMetrics) -> Value {
         "td": c.td.map_or(Value::Null, out::num),
         "closed_loop": metrics_json(m),
     })
+}
+
+/// A loop-shaping or robust row: the controller with its closed loop, its parallel gains
+/// and the method's own figures.
+fn row_json<const N: usize>(c: &PidGains, m: &LoopMetrics, extras: [(&str, Value); N]) -> Value {
+    let mut v = controller_json(c, m);
+    let (kp, ki, kd) = c.parallel();
+    v["kp"] = out::num(kp);
+    v["ki"] = out::num(ki);
+    v["kd"] = out::num(kd);
+    for (k, x) in extras {
+        v[k] = x;
+    }
+    v
+}
+
+/// The velocity-form q's of a row at the sample time, when there is one.
+fn insert_q(
+    q: &mut serde_json::Map<String, Value>,
+    name: &str,
+    c: &PidGains,
+    ts: Option<f64>,
+) -> Result<(), tiller::DesignError> {
+    if let Some(ts) = ts {
+        q.insert(name.into(), out::vec(&c.q(ts)?));
+    }
+    Ok(())
 }
 
 fn structure_name(s: Structure) -> &'static str {

@@ -125,21 +125,11 @@ pub fn model_step_metrics(
     c: &PidGains,
     o: &LoopOptions,
 ) -> Result<LoopMetrics> {
-    if plant.p() != 1 || plant.m() != 1 {
-        return Err(crate::ModelError::NotSiso {
-            what: "the PID loop's plant",
-            outputs: plant.p(),
-            inputs: plant.m(),
-        }
-        .into());
-    }
-    if plant.domain().is_discrete() {
-        return Err(DesignError::Domain {
-            design: "the PID loop's evaluation",
-            needs: "continuous",
-            hint: ": convert the plant with d2c",
-        });
-    }
+    super::continuous_siso(
+        plant,
+        "the PID loop's evaluation",
+        ": convert the plant with d2c",
+    )?;
     let mut p = crate::lti::ss2tf(&plant.without_delays())?
         .get(0, 0)
         .clone();
@@ -202,29 +192,53 @@ fn loop_step_metrics(p: &Tf, c: &PidGains, o: &LoopOptions) -> Result<LoopMetric
     })
 }
 
-/// y(0…n−1) of a SISO discrete model for a unit step from zero state: x(k+1) = A x + B,
-/// y = C x + D, on row-major copies (the loops are of order 3 or so).
-pub(crate) fn step_samples(sys: &StateSpace, n: usize) -> Vec<f64> {
-    let nx = sys.n();
-    let a: Vec<f64> = crate::design::row_major(sys.a());
-    let b: Vec<f64> = (0..nx).map(|i| sys.b()[(i, 0)]).collect();
-    let c: Vec<f64> = (0..nx).map(|j| sys.c()[(0, j)]).collect();
-    let d = sys.d()[(0, 0)];
-    let (mut x, mut nxt) = (vec![0.0; nx], vec![0.0; nx]);
-    let mut y = Vec::with_capacity(n);
-    for _ in 0..n {
-        y.push(c.iter().zip(&x).map(|(ci, xi)| ci * xi).sum::<f64>() + d);
-        for (i, v) in nxt.iter_mut().enumerate() {
-            *v = b[i]
-                + a[i * nx..(i + 1) * nx]
+/// A SISO discrete model stepped sample by sample from zero state on row-major copies
+/// (the loops are of order 3 or so): y = C x + D w, then x ← A x + B w.
+pub(crate) struct SisoSim {
+    nx: usize,
+    a: Vec<f64>,
+    b: Vec<f64>,
+    c: Vec<f64>,
+    d: f64,
+    x: Vec<f64>,
+    nxt: Vec<f64>,
+}
+
+impl SisoSim {
+    pub(crate) fn new(sys: &StateSpace) -> Self {
+        let nx = sys.n();
+        SisoSim {
+            nx,
+            a: crate::design::row_major(sys.a()),
+            b: (0..nx).map(|i| sys.b()[(i, 0)]).collect(),
+            c: (0..nx).map(|j| sys.c()[(0, j)]).collect(),
+            d: sys.d()[(0, 0)],
+            x: vec![0.0; nx],
+            nxt: vec![0.0; nx],
+        }
+    }
+
+    /// The output for input w at this sample, then one step of the state.
+    pub(crate) fn step(&mut self, w: f64) -> f64 {
+        let nx = self.nx;
+        let y = self.c.iter().zip(&self.x).map(|(p, q)| p * q).sum::<f64>() + self.d * w;
+        for (i, v) in self.nxt.iter_mut().enumerate() {
+            *v = self.b[i] * w
+                + self.a[i * nx..(i + 1) * nx]
                     .iter()
-                    .zip(&x)
+                    .zip(&self.x)
                     .map(|(p, q)| p * q)
                     .sum::<f64>();
         }
-        std::mem::swap(&mut x, &mut nxt);
+        std::mem::swap(&mut self.x, &mut self.nxt);
+        y
     }
-    y
+}
+
+/// y(0…n−1) of a SISO discrete model for a unit step from zero state.
+pub(crate) fn step_samples(sys: &StateSpace, n: usize) -> Vec<f64> {
+    let mut sim = SisoSim::new(sys);
+    (0..n).map(|_| sim.step(1.0)).collect()
 }
 
 /// A grid axis: from, from + step, …, to (both ends included: i = 0 … round((to − from)/step)).

@@ -99,21 +99,11 @@ pub struct LoopShape {
 /// # Ok::<(), tiller::DesignError>(())
 /// ```
 pub fn loopshape(plant: &StateSpace, o: &LoopShapeOptions) -> Result<LoopShape> {
-    if plant.p() != 1 || plant.m() != 1 {
-        return Err(crate::ModelError::NotSiso {
-            what: "loopshape",
-            outputs: plant.p(),
-            inputs: plant.m(),
-        }
-        .into());
-    }
-    if plant.domain().is_discrete() {
-        return Err(DesignError::Domain {
-            design: "loopshape",
-            needs: "continuous",
-            hint: ": convert the plant with d2c (the q's are then formed at the given ts)",
-        });
-    }
+    super::continuous_siso(
+        plant,
+        "loopshape",
+        ": convert the plant with d2c (the q's are then formed at the given ts)",
+    )?;
     if !(o.pm_deg > 0.0 && o.pm_deg < 180.0) {
         return Err(DesignError::Parameter {
             name: "pm",

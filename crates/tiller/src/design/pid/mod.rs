@@ -33,6 +33,31 @@ use crate::error::DesignError;
 use crate::lti::{Domain, Tf};
 use crate::plants::Fopdt;
 
+/// Errors unless `sys` is a continuous SISO model: the plant of `what`; `hint` (starting
+/// with its separator) says what to do with a discrete one.
+pub(crate) fn continuous_siso(
+    sys: &crate::lti::StateSpace,
+    what: &'static str,
+    hint: &'static str,
+) -> Result<()> {
+    if sys.p() != 1 || sys.m() != 1 {
+        return Err(crate::ModelError::NotSiso {
+            what,
+            outputs: sys.p(),
+            inputs: sys.m(),
+        }
+        .into());
+    }
+    if sys.domain().is_discrete() {
+        return Err(DesignError::Domain {
+            design: what,
+            needs: "continuous",
+            hint,
+        });
+    }
+    Ok(())
+}
+
 /// One controller of a rule table: the ideal PID Kc (1 + 1/(Ti s) + Td s).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PidGains {

@@ -188,34 +188,19 @@ fn trapezoid_abs(y: &[f64], dt: f64) -> f64 {
 /// controller u(k) = u(k−1) + q0 e(k) + q1 e(k−1) + q2 e(k−2), e = −y (reference 0). The
 /// delay is a ring of past controls, so a long dead time costs nothing per sample.
 fn sampled_load_response(sys: &StateSpace, delay: usize, q: [f64; 3], n: usize) -> Vec<f64> {
-    let nx = sys.n();
-    let a = crate::design::row_major(sys.a());
-    let b: Vec<f64> = (0..nx).map(|i| sys.b()[(i, 0)]).collect();
-    let c: Vec<f64> = (0..nx).map(|j| sys.c()[(0, j)]).collect();
-    let d = sys.d()[(0, 0)];
-    let (mut x, mut nxt) = (vec![0.0; nx], vec![0.0; nx]);
+    let mut sim = super::eval::SisoSim::new(sys);
     let mut ring = vec![0.0; delay.max(1)];
     let (mut u1, mut e1, mut e2) = (0.0, 0.0, 0.0);
     let mut y = Vec::with_capacity(n);
     for k in 0..n {
         let slot = k % ring.len();
         // ring[slot] holds u(k − delay) (zero before the loop starts).
-        let w = ring[slot] + 1.0;
-        let yk = c.iter().zip(&x).map(|(p, q)| p * q).sum::<f64>() + d * w;
+        let yk = sim.step(ring[slot] + 1.0);
         y.push(yk);
         let e = -yk;
         let u = u1 + q[0] * e + q[1] * e1 + q[2] * e2;
         (u1, e2, e1) = (u, e1, e);
         ring[slot] = u;
-        for (i, v) in nxt.iter_mut().enumerate() {
-            *v = b[i] * w
-                + a[i * nx..(i + 1) * nx]
-                    .iter()
-                    .zip(&x)
-                    .map(|(p, q)| p * q)
-                    .sum::<f64>();
-        }
-        std::mem::swap(&mut x, &mut nxt);
         if !yk.is_finite() {
             break;
         }
@@ -252,21 +237,11 @@ fn sampled_load_response(sys: &StateSpace, delay: usize, q: [f64; 3], n: usize) 
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 pub fn robust_pid(sys: &StateSpace, seed_fopdt: &Fopdt, o: &RobustOptions) -> Result<RobustTuning> {
-    if sys.p() != 1 || sys.m() != 1 {
-        return Err(crate::ModelError::NotSiso {
-            what: "robust tuning",
-            outputs: sys.p(),
-            inputs: sys.m(),
-        }
-        .into());
-    }
-    if sys.domain().is_discrete() {
-        return Err(DesignError::Domain {
-            design: "robust tuning",
-            needs: "continuous",
-            hint: ": convert the plant with d2c; give ts to tune for the sampled loop",
-        });
-    }
+    super::continuous_siso(
+        sys,
+        "robust tuning",
+        ": convert the plant with d2c; give ts to tune for the sampled loop",
+    )?;
     if !(o.ms_max > 1.0 && o.ms_max.is_finite()) {
         return Err(DesignError::Parameter {
             name: "ms_max",
