@@ -219,6 +219,7 @@ impl SisoSim {
     }
 
     /// The output for input w at this sample, then one step of the state.
+    #[inline(always)]
     pub(crate) fn step(&mut self, w: f64) -> f64 {
         let nx = self.nx;
         let y = self.c.iter().zip(&self.x).map(|(p, q)| p * q).sum::<f64>() + self.d * w;
