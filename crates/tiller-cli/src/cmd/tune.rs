@@ -65,7 +65,7 @@ pub fn run_tune(
         "method": spec.name,
         "fopdt": spec.fopdt.map_or(Value::Null, |f| json!({"k": f.k, "t": f.tau, "l": f.l})),
         "ts": spec.ts.map_or(Value::Null, out::num),
-        "evaluation": {"pade_order": spec.eval.pade_order, "ts": spec.eval.ts, "t_final": spec.eval.t_final},
+        "evaluation": {"pade_order": spec.eval.pade_order, "delay": if spec.eval.exact_delay { "exact" } else { "pade" }, "ts": spec.eval.ts, "t_final": spec.eval.t_final},
     });
     let mut text = match spec.fopdt {
         Some(f) => format!(
@@ -181,10 +181,15 @@ pub fn run_tune(
                     let _ = writeln!(text, "  {:<4} {}", name.to_uppercase(), vals.join(", "));
                 }
             }
+            let delay = if spec.eval.exact_delay {
+                "the delay exact".to_string()
+            } else {
+                format!("Padé {} of the delay", spec.eval.pade_order)
+            };
             let _ = writeln!(
                 text,
-                "\nclosed loop: unity feedback, ideal PID, Padé {} of the delay, unit step over {} s",
-                spec.eval.pade_order, spec.eval.t_final
+                "\nclosed loop: unity feedback, ideal PID, {delay}, unit step over {} s",
+                spec.eval.t_final
             );
             warnings
         }

@@ -29,6 +29,7 @@ const KEYS: &[&str] = &[
     "fopdt",
     "ts",
     "pade_order",
+    "delay",
     "structure",
     "grid",
     "specs",
@@ -197,7 +198,14 @@ pub fn parse_pid(
         Some(x) if x.fract() == 0.0 && (1.0..=10.0).contains(&x) => x as usize,
         Some(x) => return Err(t.err("pade_order", format!("must be an integer 1..=10, got {x}"))),
     };
-    let eval = parse_eval(doc, pade_order)?;
+    let mut eval = parse_eval(doc, pade_order)?;
+    eval.exact_delay = match t.string("delay")? {
+        None | Some("pade") => false,
+        Some("exact") => true,
+        Some(x) => {
+            return Err(t.err("delay", format!("unknown \"{x}\" (one of: pade, exact)")));
+        }
+    };
     let (name, method) = if given == "grid" {
         ("grid", Method::Grid(parse_search(&t, true)?))
     } else if given == "optimize" {

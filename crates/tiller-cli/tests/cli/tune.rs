@@ -385,3 +385,24 @@ fn design_and_check_accept_pid_files() {
     let unchecked = with("unchecked");
     assert!(unchecked.contains(&"zn_04".to_string()));
 }
+
+#[test]
+fn exact_delay_evaluation_from_the_file() {
+    let base = "[design]\nkind = \"pid\"\ntuning = \"zn\"\ndelay = \"exact\"\nfopdt = { k = 0.6365, t = 3.7412, l = 1.1224 }\n";
+    let p = bad("tune-exact.toml", base);
+    let v = json_of(&["tune", p.to_str().unwrap(), "--json"]);
+    assert_eq!(v["evaluation"]["delay"], "exact");
+    assert_eq!(v["pid"]["closed_loop"]["stable"], true);
+    // The Padé default reports itself too.
+    assert_eq!(
+        json_of(&["tune", BENCH, "--json"])["evaluation"]["delay"],
+        "pade"
+    );
+    fails(
+        "tune-delay.toml",
+        &base.replace("\"exact\"", "\"true\""),
+        &["tune"],
+        2,
+        "design.delay: unknown \"true\" (one of: pade, exact)",
+    );
+}

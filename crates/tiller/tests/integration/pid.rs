@@ -682,6 +682,7 @@ mod robust_tuning {
 
     const EVAL: LoopOptions = LoopOptions {
         pade_order: 1,
+        exact_delay: false,
         ts: 0.01,
         t_final: 15.0,
     };
@@ -773,4 +774,59 @@ mod robust_tuning {
         let e = robust_pid(&g, &f, &RobustOptions { ms_max: 0.9, ..o }).unwrap_err();
         assert!(e.to_string().contains("ms_max"), "{e}");
     }
+}
+
+#[test]
+fn exact_delay_evaluation_agrees_with_a_high_order_pade() {
+    use tiller::design::{LoopOptions, pid_step_metrics};
+    // The bench's Ziegler-Nichols PI (Table 9) around the FOPDT with its exact 1.1224 s
+    // delay against the same loop with a [10/10] Padé: a strictly proper loop, whose
+    // response the Padé approximates uniformly. (An ideal PID's loop is biproper: with the
+    // exact delay y jumps by Kc Td K/T at t = L, 2L, …, which no Padé reproduces
+    // pointwise, so its overshoot is not compared.)
+    let g = bench(1.1224);
+    let pid = tune_fopdt(Rule::ZieglerNichols, &g).unwrap().pi.unwrap();
+    let exact = LoopOptions {
+        exact_delay: true,
+        ..LoopOptions::default()
+    };
+    let pade10 = LoopOptions {
+        pade_order: 10,
+        ..LoopOptions::default()
+    };
+    let (a, b) = (
+        pid_step_metrics(&g, &pid, &exact).unwrap(),
+        pid_step_metrics(&g, &pid, &pade10).unwrap(),
+    );
+    assert!(a.stable && b.stable);
+    assert!(
+        (a.overshoot - b.overshoot).abs() < 0.2,
+        "{} vs {}",
+        a.overshoot,
+        b.overshoot
+    );
+    assert!(
+        (a.settling_time.unwrap() - b.settling_time.unwrap()).abs() < 0.05,
+        "{a:?} vs {b:?}"
+    );
+    assert!(
+        (a.iae - b.iae).abs() < 5e-3 * b.iae,
+        "{} vs {}",
+        a.iae,
+        b.iae
+    );
+    // A gain beyond the ultimate one (Ku = 9.25 for this plant): unstable, exactly.
+    let (ku, _) = tiller::design::ultimate_fopdt(&g).unwrap();
+    let p_over = PidGains {
+        kc: 1.05 * ku,
+        ti: None,
+        td: None,
+    };
+    let p_under = PidGains {
+        kc: 0.95 * ku,
+        ti: None,
+        td: None,
+    };
+    assert!(!pid_step_metrics(&g, &p_over, &exact).unwrap().stable);
+    assert!(pid_step_metrics(&g, &p_under, &exact).unwrap().stable);
 }

@@ -48,6 +48,10 @@ pub const MAX_LOOP_SAMPLES: usize = 10_000_000;
 pub struct LoopOptions {
     /// The plant's delay as the [n/n] Padé approximant of this order (default 1).
     pub pade_order: usize,
+    /// The delay exact instead (`[design] delay = "exact"`): the loop simulated with the
+    /// true dead time, its stability from the characteristic quasi-polynomial; needs
+    /// ts ≤ the delay.
+    pub exact_delay: bool,
     /// Sample interval of the step response (default 0.001 s).
     pub ts: f64,
     /// Its length (default 30 s; the samples are 0, ts, …, t_final).
@@ -58,6 +62,7 @@ impl Default for LoopOptions {
     fn default() -> Self {
         LoopOptions {
             pade_order: 1,
+            exact_delay: false,
             ts: 0.001,
             t_final: 30.0,
         }
@@ -103,8 +108,20 @@ pub struct LoopMetrics {
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 pub fn pid_step_metrics(plant: &Fopdt, c: &PidGains, o: &LoopOptions) -> Result<LoopMetrics> {
-    let p = Tf::new(&[plant.k], &[plant.tau, 1.0], Domain::Continuous)?
-        .series(&crate::discretize::pade(plant.l, o.pade_order)?)?;
+    let g = Tf::new(&[plant.k], &[plant.tau, 1.0], Domain::Continuous)?;
+    loop_with_delay(&g, plant.l, c, o)
+}
+
+/// The loop around the rational plant `g` with its delay: Padé, or exact.
+fn loop_with_delay(g: &Tf, delay: f64, c: &PidGains, o: &LoopOptions) -> Result<LoopMetrics> {
+    if o.exact_delay && delay > 0.0 {
+        return exact_step_metrics(g, delay, c, o);
+    }
+    let p = if delay > 0.0 {
+        g.series(&crate::discretize::pade(delay, o.pade_order)?)?
+    } else {
+        g.clone()
+    };
     loop_step_metrics(&p, c, o)
 }
 
@@ -130,17 +147,13 @@ pub fn model_step_metrics(
         "the PID loop's evaluation",
         ": convert the plant with d2c",
     )?;
-    let mut p = crate::lti::ss2tf(&plant.without_delays())?
+    let p = crate::lti::ss2tf(&plant.without_delays())?
         .get(0, 0)
         .clone();
-    let delay = plant.io_delay()[(0, 0)];
-    if delay > 0.0 {
-        p = p.series(&crate::discretize::pade(delay, o.pade_order)?)?;
-    }
-    loop_step_metrics(&p, c, o)
+    loop_with_delay(&p, plant.io_delay()[(0, 0)], c, o)
 }
 
-fn loop_step_metrics(p: &Tf, c: &PidGains, o: &LoopOptions) -> Result<LoopMetrics> {
+fn samples(o: &LoopOptions) -> Result<usize> {
     if !(o.t_final > 0.0 && o.t_final.is_finite()) {
         return Err(DesignError::Parameter {
             name: "t_final",
@@ -148,19 +161,6 @@ fn loop_step_metrics(p: &Tf, c: &PidGains, o: &LoopOptions) -> Result<LoopMetric
             need: "a finite duration > 0",
         });
     }
-    let l = c.tf()?.series(p)?;
-    let one = Tf::new(&[1.0], &[1.0], Domain::Continuous)?;
-    let t = l.feedback(&one)?;
-    if !t.is_proper() {
-        return Err(DesignError::Model(crate::ModelError::Improper {
-            entry: None,
-            num: t.num().degree(),
-            den: t.den().degree(),
-        }));
-    }
-    let stable = t.poles()?.iter().all(|p| p.re < 0.0);
-    let yf = t.dcgain()?;
-    let sys = c2d(&tf2ss(&t)?, o.ts, Method::Zoh)?;
     let steps = o.t_final / o.ts;
     if !steps.is_finite() || steps > MAX_LOOP_SAMPLES as f64 {
         return Err(DesignError::Parameter {
@@ -169,10 +169,13 @@ fn loop_step_metrics(p: &Tf, c: &PidGains, o: &LoopOptions) -> Result<LoopMetric
             need: "at most 10⁷ samples of ts",
         });
     }
-    let steps = steps.round() as usize;
-    let y = step_samples(&sys, steps + 1);
-    let time: Vec<f64> = (0..=steps).map(|k| k as f64 * o.ts).collect();
-    let info = step_info(&time, &y, Some(0.0), Some(yf), &StepInfoOptions::default()).ok_or(
+    Ok(steps.round() as usize)
+}
+
+/// The step metrics of samples y at spacing ts, with the exact final value yf.
+fn metrics_of(y: &[f64], yf: f64, stable: bool, o: &LoopOptions) -> Result<LoopMetrics> {
+    let time: Vec<f64> = (0..y.len()).map(|k| k as f64 * o.ts).collect();
+    let info = step_info(&time, y, Some(0.0), Some(yf), &StepInfoOptions::default()).ok_or(
         DesignError::Parameter {
             name: "t_final",
             value: o.t_final,
@@ -190,6 +193,34 @@ fn loop_step_metrics(p: &Tf, c: &PidGains, o: &LoopOptions) -> Result<LoopMetric
         y0_plus: y[0],
         stable,
     })
+}
+
+fn exact_step_metrics(g: &Tf, delay: f64, c: &PidGains, o: &LoopOptions) -> Result<LoopMetrics> {
+    let steps = samples(o)?;
+    let one = Tf::new(&[1.0], &[1.0], Domain::Continuous)?;
+    // The final value does not see the delay (e^0 = 1).
+    let yf = c.tf()?.series(g)?.feedback(&one)?.dcgain()?;
+    let (y, stable) = super::exact::exact_step(g, delay, c, o.ts, steps + 1)?;
+    metrics_of(&y, yf, stable, o)
+}
+
+fn loop_step_metrics(p: &Tf, c: &PidGains, o: &LoopOptions) -> Result<LoopMetrics> {
+    let steps = samples(o)?;
+    let l = c.tf()?.series(p)?;
+    let one = Tf::new(&[1.0], &[1.0], Domain::Continuous)?;
+    let t = l.feedback(&one)?;
+    if !t.is_proper() {
+        return Err(DesignError::Model(crate::ModelError::Improper {
+            entry: None,
+            num: t.num().degree(),
+            den: t.den().degree(),
+        }));
+    }
+    let stable = t.poles()?.iter().all(|p| p.re < 0.0);
+    let yf = t.dcgain()?;
+    let sys = c2d(&tf2ss(&t)?, o.ts, Method::Zoh)?;
+    let y = step_samples(&sys, steps + 1);
+    metrics_of(&y, yf, stable, o)
 }
 
 /// A SISO discrete model stepped sample by sample from zero state on row-major copies

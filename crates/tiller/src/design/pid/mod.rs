@@ -10,6 +10,7 @@
 
 mod damping;
 mod eval;
+mod exact;
 mod fit;
 mod loopshape;
 mod optim;

@@ -230,7 +230,7 @@ fn sampled_load_response(sys: &StateSpace, delay: usize, q: [f64; 3], n: usize) 
 /// let g = tf2ss(&Tf::new(&[1.0], &[1.0, 1.0], Domain::Continuous)?)?.with_delays(Some(vec![0.5]), None)?;
 /// // The load response over 15 s at 0.01 s is enough for this plant (the defaults are
 /// // the tune command's: 30 s at 1 ms).
-/// let eval = tiller::design::LoopOptions { pade_order: 1, ts: 0.01, t_final: 15.0 };
+/// let eval = tiller::design::LoopOptions { pade_order: 1, exact_delay: false, ts: 0.01, t_final: 15.0 };
 /// let r = robust_pid(&g, &f, &RobustOptions { eval, ..RobustOptions::default() })?;
 /// let pi = r.pi.unwrap();
 /// assert!(pi.ms <= 1.4 + 1e-9 && pi.iae_load <= pi.seed_iae);
