@@ -81,18 +81,17 @@ pub fn run_bode(path: &Path, grid: Grid, plot_to: Option<&Path>) -> Result<Outpu
         "outputs": sys.output_names(),
         "inputs": sys.input_names(),
     });
-    if !siso {
-        // Singular values in dB, one series per σ_i (largest first).
+    // A MIMO model's singular values in dB, one series per σ_i (largest first).
+    let sigma_db: Vec<Vec<f64>> = if siso {
+        Vec::new()
+    } else {
         let s = sigma(&sys, &w).map_err(num)?;
-        let k = p.min(m);
-        json["sigma_db"] = Value::Array(
-            (0..k)
-                .map(|i| {
-                    let v: Vec<f64> = s.iter().map(|x| 20.0 * x[i].log10()).collect();
-                    out::vec(&v)
-                })
-                .collect(),
-        );
+        (0..p.min(m))
+            .map(|i| s.iter().map(|x| 20.0 * x[i].log10()).collect())
+            .collect()
+    };
+    if !siso {
+        json["sigma_db"] = Value::Array(sigma_db.iter().map(|v| out::vec(v)).collect());
     }
     let margins = if siso {
         Some(margin(&sys).map_err(num)?)
@@ -168,6 +167,7 @@ pub fn run_bode(path: &Path, grid: Grid, plot_to: Option<&Path>) -> Result<Outpu
             wcg: margins
                 .and_then(|mg| mg.wcg.filter(|&x| x > 0.0))
                 .map(|x| (x, format!("wcg {}", out::fmt_num(x)))),
+            sigma_db,
         };
         plot::bode_plot(pth, &fig)
             .map_err(|e| CliError::usage(format!("--plot: {}: {e}", pth.display())))?;

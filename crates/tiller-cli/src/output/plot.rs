@@ -504,6 +504,9 @@ pub struct BodeFigure<'a> {
     pub wcp: Option<(f64, String)>,
     /// Phase-crossover frequency with its label.
     pub wcg: Option<(f64, String)>,
+    /// A MIMO model's singular values in dB, one series per σ_i (largest first), drawn in
+    /// a third panel.
+    pub sigma_db: Vec<Vec<f64>>,
 }
 
 impl Figure for BodeFigure<'_> {
@@ -513,7 +516,8 @@ impl Figure for BodeFigure<'_> {
         let root = root
             .titled(self.title, ("sans-serif", (20 * k) as i32))
             .map_err(e)?;
-        let areas = root.split_evenly((2, 1));
+        let panels = if self.sigma_db.is_empty() { 2 } else { 3 };
+        let areas = root.split_evenly((panels, 1));
         let lw: Vec<f64> = self.w.iter().map(|w| w.log10()).collect();
         let span = (lw[0], *lw.last().unwrap_or(&lw[0]));
         let x = XAxis {
@@ -570,6 +574,28 @@ impl Figure for BodeFigure<'_> {
                 }
             }
             panel(&areas[pi], k, caption, x, y_desc, span, (lo, hi), series)?;
+        }
+        if !self.sigma_db.is_empty() {
+            let data: Vec<&[f64]> = self.sigma_db.iter().map(|v| &v[..]).collect();
+            let series = self
+                .sigma_db
+                .iter()
+                .enumerate()
+                .map(|(i, v)| {
+                    let pts = lw.iter().copied().zip(v.iter().copied()).collect();
+                    (format!("σ{}", i + 1), pts, COLOURS[i % 6], Stroke::Solid)
+                })
+                .collect();
+            panel(
+                &areas[2],
+                k,
+                "singular values",
+                x,
+                "dB",
+                span,
+                range(&data),
+                series,
+            )?;
         }
         root.present().map_err(e)?;
         Ok(())
@@ -665,7 +691,8 @@ pub fn plane_plot(path: &Path, fig: &PlaneFigure) -> Result<(), String> {
 
 /// Writes a Bode figure to `path` (PNG or SVG by the extension).
 pub fn bode_plot(path: &Path, fig: &BodeFigure) -> Result<(), String> {
-    render(path, (1000, 600), fig)
+    let h = if fig.sigma_db.is_empty() { 600 } else { 880 };
+    render(path, (1000, h), fig)
 }
 
 #[cfg(test)]

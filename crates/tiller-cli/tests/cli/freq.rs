@@ -98,6 +98,18 @@ fn bode_plot_is_written() {
     assert!(r.stdout.contains("gain margin 12.0412 dB"), "{}", r.stdout);
     let bytes = std::fs::read(&png).unwrap();
     assert_eq!(&bytes[1..4], b"PNG");
+    // A MIMO model's figure has the singular-value panel: a taller image (880 px).
+    let mimo = dir.join("heli.png");
+    let r = tiller(&[
+        "bode",
+        "examples/helicopter_lqg.toml",
+        "--plot",
+        mimo.to_str().unwrap(),
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let b = std::fs::read(&mimo).unwrap();
+    let height = u32::from_be_bytes([b[20], b[21], b[22], b[23]]);
+    assert_eq!(height, 880);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
