@@ -19,6 +19,7 @@
 use super::Result;
 use crate::error::DesignError;
 use crate::lti::{Poly, Tf, TfMatrix};
+use faer::linalg::solvers::Solve;
 use faer::{Mat, MatRef};
 
 /// Relative tolerance of the pole–zero cancellations (looser than √eps: products of the
@@ -237,4 +238,55 @@ pub fn rga(g: MatRef<f64>) -> Result<Mat<f64>> {
     }
     let inv = crate::linalg::inv(g, "the gain matrix of the relative gain array")?;
     Ok(Mat::from_fn(n, n, |i, j| g[(i, j)] * inv[(j, i)]))
+}
+
+/// The relative gain array at frequencies `w` (rad/s), Λ(jω) = G(jω) ∘ (G(jω)⁻¹)ᵀ, of a
+/// square model (complex entries; at ω = 0 it is [`rga`] of the DC gain). Its magnitudes
+/// near the crossover say whether a pairing chosen at steady state holds where the loops
+/// act. A frequency where G(jω) is singular is an error naming it.
+///
+/// ```
+/// use tiller::design::{rga, rga_freq};
+/// use tiller::lti::{Domain, StateSpace};
+/// use tiller::linalg::from_rows;
+/// let g = StateSpace::new(
+///     from_rows(&[vec![-1.0, 0.0], vec![0.0, -2.0]]).unwrap(),
+///     from_rows(&[vec![1.0, 0.5], vec![0.2, 1.0]]).unwrap(),
+///     from_rows(&[vec![1.0, 0.0], vec![0.0, 1.0]]).unwrap(),
+///     from_rows(&[vec![0.0, 0.0], vec![0.0, 0.0]]).unwrap(),
+///     Domain::Continuous,
+/// )?;
+/// let l = rga_freq(&g, &[0.0, 1.0])?;
+/// let l0 = rga(g.dcgain()?.as_ref())?;
+/// assert!((l[0][(0, 0)].re - l0[(0, 0)]).abs() < 1e-12);
+/// // Rows sum to 1 at every frequency.
+/// assert!((l[1][(0, 0)] + l[1][(0, 1)] - tiller::c64::new(1.0, 0.0)).norm() < 1e-12);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub fn rga_freq(sys: &crate::lti::StateSpace, w: &[f64]) -> Result<Vec<Mat<crate::c64>>> {
+    let n = sys.p();
+    if sys.m() != n || n == 0 {
+        return Err(DesignError::NotSquare {
+            why: "the relative gain array",
+            m: sys.m(),
+            p: n,
+        });
+    }
+    let r = crate::analysis::freqresp(sys, w)?;
+    (0..w.len())
+        .map(|k| {
+            let g = r.matrix(k);
+            let lu = g.partial_piv_lu();
+            let inv = lu.solve(Mat::<crate::c64>::identity(n, n));
+            let ok = (0..n)
+                .all(|i| (0..n).all(|j| inv[(i, j)].re.is_finite() && inv[(i, j)].im.is_finite()));
+            if !ok {
+                return Err(DesignError::Model(crate::ModelError::Singular(format!(
+                    "G(jw) is singular at w = {} rad/s: no relative gain array there",
+                    w[k]
+                ))));
+            }
+            Ok(Mat::from_fn(n, n, |i, j| g[(i, j)] * inv[(j, i)]))
+        })
+        .collect()
 }

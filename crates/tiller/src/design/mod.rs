@@ -11,7 +11,7 @@ mod pid;
 mod runtime;
 mod tracking;
 
-pub use decouple::{CANCEL_TOL, DecouplerKind, Decoupling, decouple, rga};
+pub use decouple::{CANCEL_TOL, DecouplerKind, Decoupling, decouple, rga, rga_freq};
 pub use kalman::{Kalman, dlqe, lqe};
 pub use lq::{Lq, dlqr, dlqr_with, lqr, lqr_sys, lqr_with};
 pub use lqg::{LqgDesign, lqg_velocity};

@@ -136,3 +136,29 @@ proptest::proptest! {
         proptest::prop_assert!(same(&g, &base, 1e-8));
     }
 }
+
+#[test]
+fn rga_over_frequency() {
+    use tiller::design::rga_freq;
+    // The USV's 3×3 model: Λ(jω) rows and columns sum to 1 at every frequency; at DC it is
+    // the steady-state RGA.
+    let g = Fossen3Dof::cybership1(-0.04).linear_model().unwrap();
+    let w = [0.0, 0.1, 0.5, 2.0, 10.0];
+    let l = rga_freq(&g, &w).unwrap();
+    let one = c64::new(1.0, 0.0);
+    for lk in &l {
+        for i in 0..3 {
+            let row: c64 = (0..3).map(|j| lk[(i, j)]).sum();
+            let col: c64 = (0..3).map(|j| lk[(j, i)]).sum();
+            assert!((row - one).norm() < 1e-10 && (col - one).norm() < 1e-10);
+        }
+    }
+    let l0 = rga(g.dcgain().unwrap().as_ref()).unwrap();
+    for i in 0..3 {
+        for j in 0..3 {
+            assert!((l[0][(i, j)].re - l0[(i, j)]).abs() < 1e-10 && l[0][(i, j)].im.abs() < 1e-12);
+        }
+    }
+    // Surge is decoupled at every frequency: λ11 = 1.
+    assert!(l.iter().all(|lk| (lk[(0, 0)] - one).norm() < 1e-10));
+}
