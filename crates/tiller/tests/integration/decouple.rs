@@ -120,7 +120,11 @@ fn decoupler_errors_and_the_rga() {
 }
 
 proptest::proptest! {
-    #![proptest_config(proptest::prelude::ProptestConfig { cases: 64, ..Default::default() })]
+    #![proptest_config(proptest::prelude::ProptestConfig {
+        cases: 64,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(20261217),
+        ..Default::default()
+    })]
 
     /// A common factor (s + c) cancels: the reduced transfer function has the degrees of
     /// the original and the same response (relative 1e-8).

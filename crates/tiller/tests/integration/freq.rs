@@ -258,7 +258,14 @@ fn tiller_wrap(deg: f64) -> f64 {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+    // A fixed seed: the 48 loops CI checks are the ones checked here (random loops of this
+    // family found one sharp resonance the first version of the test mishandled; it is
+    // kept in proptest-regressions/freq.txt and re-run first).
+    #![proptest_config(ProptestConfig {
+        cases: 48,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(20261217),
+        ..ProptestConfig::default()
+    })]
 
     /// Random loops k (s + z)/((s + p1)(s + p2)(s + p3)) and their zero-order-hold-like
     /// discrete cousins: the exact margins agree with the sweep to 1e-5 (its
@@ -290,11 +297,22 @@ proptest! {
         let peaks = sensitivity_peaks(&l).unwrap();
         let top = l.ts().map_or(1e3, |ts| std::f64::consts::PI / ts);
         let w: Vec<f64> = (0..20_000).map(|i| 1e-3 * (top / 1e-3f64).powf(i as f64 / 19_999.0)).collect();
-        let r = freqresp(&l, &w).unwrap().channel(0, 0);
-        let ms = r.iter().map(|x| 1.0 / (1.0 + x).norm()).fold(0.0, f64::max);
-        let mt = r.iter().map(|x| (x / (1.0 + x)).norm()).fold(0.0, f64::max);
-        prop_assert!(peaks.ms >= ms * (1.0 - 1e-12) && peaks.ms <= ms * (1.0 + 1e-3), "ms {} vs {}", peaks.ms, ms);
-        prop_assert!(peaks.mt >= mt * (1.0 - 1e-12) && peaks.mt <= mt * (1.0 + 1e-3), "mt {} vs {}", peaks.mt, mt);
+        // The sweep is a lower bound of a peak; a fine sweep around its best point (2001
+        // points between its neighbours) is the reference the refined peak must reach
+        // and not exceed by more than 1e-4 (a sharp resonance, Ms near 100, is narrower
+        // than the coarse sweep's spacing).
+        let s_of = |x: c64| 1.0 / (1.0 + x).norm();
+        let t_of = |x: c64| (x / (1.0 + x)).norm();
+        for (name, f, got) in [("ms", &s_of as &dyn Fn(c64) -> f64, peaks.ms), ("mt", &t_of, peaks.mt)] {
+            let r = freqresp(&l, &w).unwrap().channel(0, 0);
+            let vals: Vec<f64> = r.iter().map(|&x| f(x)).collect();
+            let (k, coarse) = vals.iter().copied().enumerate().fold((0, 0.0), |a, (i, v)| if v > a.1 { (i, v) } else { a });
+            let (lo, hi) = (w[k.saturating_sub(1)], w[(k + 1).min(w.len() - 1)]);
+            let fine_w: Vec<f64> = (0..=2000).map(|i| lo + (hi - lo) * i as f64 / 2000.0).collect();
+            let fine = freqresp(&l, &fine_w).unwrap().channel(0, 0).iter().map(|&x| f(x)).fold(coarse, f64::max);
+            prop_assert!(got >= fine * (1.0 - 1e-9), "{} {} below the sweep's {}", name, got, fine);
+            prop_assert!(got <= fine * (1.0 + 1e-4), "{} {} above the fine sweep's {}", name, got, fine);
+        }
     }
 }
 

@@ -589,7 +589,11 @@ mod discrete_forms {
     }
 
     proptest! {
-        #![proptest_config(ProptestConfig { cases: 32, ..ProptestConfig::default() })]
+        #![proptest_config(ProptestConfig {
+            cases: 32,
+            rng_seed: proptest::test_runner::RngSeed::Fixed(20261217),
+            ..ProptestConfig::default()
+        })]
 
         /// Both discrete forms converge to the continuous PID as Ts → 0: their largest
         /// error is O(Ts) (it shrinks at least 5× from Ts = 0.01 to 0.001) and below
