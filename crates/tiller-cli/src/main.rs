@@ -151,6 +151,30 @@ enum Command {
         #[arg(long)]
         plot: Option<PathBuf>,
     },
+    /// Singular values over frequency: of the loop of the [model] and its designed
+    /// controller (lqg, dlqr, lqr, dlqt-i, lqi; MATLAB's loopsens convention, u = -K y): L,
+    /// S = (I + L)^-1 and T, their peaks, the closed-loop poles and the multiloop margins;
+    /// of the [model] itself when the file has no [design].
+    Sigma {
+        /// Model file, with or without a controller [design].
+        file: PathBuf,
+        /// Where the loop is broken: input (the plant's actuators, L = K P) or output (its
+        /// sensors, L = P K).
+        #[arg(long, default_value = "input")]
+        at: String,
+        /// Lowest frequency, rad/s (default: a decade below the slowest pole or zero).
+        #[arg(long, allow_negative_numbers = true)]
+        wmin: Option<f64>,
+        /// Highest frequency, rad/s (default: a decade above the fastest, or pi/Ts).
+        #[arg(long, allow_negative_numbers = true)]
+        wmax: Option<f64>,
+        /// Number of log-spaced frequencies.
+        #[arg(long, default_value_t = 500)]
+        points: usize,
+        /// Draw the singular values (L, S and T panels) to this PNG or SVG file.
+        #[arg(long)]
+        plot: Option<PathBuf>,
+    },
     /// Gain, phase and delay margins of the [model] as the open loop L under unity negative
     /// feedback (MATLAB's margin and allmargin), with the peaks Ms of |S| and Mt of |T|.
     Margins {
@@ -343,6 +367,23 @@ fn run(cli: &Cli) -> Result<Output, CliError> {
             plot,
         } => cmd::freq::run_bode(
             file,
+            cmd::freq::Grid {
+                wmin: *wmin,
+                wmax: *wmax,
+                points: *points,
+            },
+            plot.as_deref(),
+        ),
+        Command::Sigma {
+            file,
+            at,
+            wmin,
+            wmax,
+            points,
+            plot,
+        } => cmd::sigma::run(
+            file,
+            at,
             cmd::freq::Grid {
                 wmin: *wmin,
                 wmax: *wmax,

@@ -37,6 +37,9 @@ pub struct Designed {
     pub model: StateSpace,
     /// The parsed `[model]`.
     pub spec: ModelSpec,
+    /// The control law as a model (inputs [measurement; reference], output u) and
+    /// whether it measures the state; none for a Kalman filter alone.
+    pub controller: Option<(StateSpace, bool)>,
 }
 
 impl Designed {
@@ -115,7 +118,7 @@ pub fn design_doc(doc: &Doc) -> Result<Designed, CliError> {
         .map_err(|e| CliError::at(&doc.file, "model", e))?;
     let (kind, design) = parse_design(doc, &spec, &sys)?;
     let rerr = |e| CliError::at(&doc.file, "design", e);
-    let (items, reports, runtime) = match design {
+    let (items, reports, runtime, controller) = match design {
         DesignSpec::Lq { q, r, s } => lq(&sys, q, r, s).map_err(rerr)?,
         DesignSpec::Kalman { g, qn, rn } => kalman(&sys, g, qn, rn).map_err(rerr)?,
         DesignSpec::Lqg {
@@ -134,6 +137,7 @@ pub fn design_doc(doc: &Doc) -> Result<Designed, CliError> {
         runtime,
         model: sys,
         spec,
+        controller,
     })
 }
 
@@ -142,6 +146,7 @@ type Parts = (
     Vec<Item>,
     Vec<(&'static str, Report)>,
     Option<(design::Runtime, Feedback)>,
+    Option<(StateSpace, bool)>,
 );
 
 /// DLQR or LQR (the model's domain decides), with the cross weight S when given.
@@ -161,6 +166,7 @@ fn lq(
         false => design::lqr_with(&prob, &o),
     }?;
     let rt = lq.runtime();
+    let ctl = lq.controller(sys.domain())?;
     let items = vec![
         Item::Mat("k", "K (u = -K x)", lq.k),
         Item::Mat("p", "P (Riccati solution)", lq.p),
@@ -170,6 +176,7 @@ fn lq(
         items,
         vec![("riccati", lq.report)],
         Some((rt.into(), Feedback::State)),
+        Some((ctl, true)),
     ))
 }
 
@@ -203,7 +210,7 @@ fn kalman(
         Item::Mat("z", "Z (a-posteriori error covariance)", k.z),
         Item::Poles("poles", "estimator poles eig(A - LC)", k.poles),
     ];
-    Ok((items, vec![("riccati", k.report)], None))
+    Ok((items, vec![("riccati", k.report)], None, None))
 }
 
 /// The LQG in velocity form with DC-gain precompensation.
@@ -217,6 +224,7 @@ fn lqg(
     let q_kf = q_kf.as_ref().map(|q| q.as_ref());
     let d = design::lqg_velocity(sys, q_lq.as_ref(), r_lq.as_ref(), q_kf, r_kf.as_ref())?;
     let rt = d.runtime();
+    let ctl = d.controller()?;
     let kal = d.kalman;
     let items = vec![
         Item::Mat("ks", "Ks (DC gain)", d.ks),
@@ -237,13 +245,19 @@ fn lqg(
         ),
     ];
     let reports = vec![("regulator", d.report), ("estimator", kal.report)];
-    Ok((items, reports, Some((rt.into(), Feedback::Output))))
+    Ok((
+        items,
+        reports,
+        Some((rt.into(), Feedback::Output)),
+        Some((ctl, false)),
+    ))
 }
 
 /// DLQT-I: LQ tracking with integral action.
 fn dlqt_i(sys: &StateSpace, q: Mat<f64>, r: Mat<f64>) -> Result<Parts, tiller::DesignError> {
     let d = design::dlqt_i(sys, q.as_ref(), r.as_ref())?;
     let rt = d.runtime();
+    let ctl = d.controller()?;
     let items = vec![
         Item::Mat("a_aug", "A~ = [[A, 0], [C, I]]", d.a_aug),
         Item::Mat("b_aug", "B~ = [B; 0]", d.b_aug),
@@ -263,6 +277,7 @@ fn dlqt_i(sys: &StateSpace, q: Mat<f64>, r: Mat<f64>) -> Result<Parts, tiller::D
         items,
         vec![("riccati", d.report)],
         Some((rt.into(), Feedback::State)),
+        Some((ctl, true)),
     ))
 }
 
@@ -271,6 +286,7 @@ fn lqi(sys: &StateSpace, q: Mat<f64>, r: Mat<f64>) -> Result<Parts, tiller::Desi
     let d = design::lqi(sys, q.as_ref(), r.as_ref())?;
     // A continuous LQI runs in the simulator only at a sample time; discrete runs.
     let rt = d.runtime(None).ok().map(|rt| (rt.into(), Feedback::State));
+    let ctl = d.controller()?;
     let items = vec![
         Item::Mat(
             "k",
@@ -280,5 +296,5 @@ fn lqi(sys: &StateSpace, q: Mat<f64>, r: Mat<f64>) -> Result<Parts, tiller::Desi
         Item::Mat("p", "P (Riccati solution of the augmented problem)", d.p),
         Item::Poles("poles", "closed-loop poles of the augmented loop", d.poles),
     ];
-    Ok((items, vec![("riccati", d.report)], rt))
+    Ok((items, vec![("riccati", d.report)], rt, Some((ctl, true))))
 }

@@ -26,7 +26,7 @@ pub struct Grid {
 }
 
 /// The grid: `--wmin`/`--wmax` where given, else the automatic range's ends.
-fn frequencies(sys: &StateSpace, g: Grid) -> Result<Vec<f64>, CliError> {
+pub(super) fn frequencies(sys: &StateSpace, g: Grid) -> Result<Vec<f64>, CliError> {
     if g.points < 2 {
         return Err(CliError::usage(format!(
             "--points: need at least 2 points, got {}",
@@ -175,7 +175,7 @@ pub fn run_bode(path: &Path, grid: Grid, plot_to: Option<&Path>) -> Result<Outpu
     Ok(Output { json, text })
 }
 
-fn fmt_fixed(x: f64) -> String {
+pub(super) fn fmt_fixed(x: f64) -> String {
     if x.is_finite() {
         format!("{x:.4}")
     } else {

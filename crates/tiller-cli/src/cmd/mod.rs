@@ -10,6 +10,7 @@ pub mod design;
 pub mod freq;
 pub mod ident;
 pub mod riccati;
+pub mod sigma;
 pub mod simulate;
 pub mod tune;
 

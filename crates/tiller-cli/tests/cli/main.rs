@@ -10,6 +10,7 @@ mod freq;
 mod golden;
 mod ident;
 mod open_loop;
+mod sigma;
 mod simulate;
 mod streaming;
 mod tune;

@@ -9,11 +9,15 @@
 //! use the PBH tests, which work on n×(n+m) matrices instead of powers of A.
 
 mod freq;
+mod loops;
 mod margins;
 mod rlocus;
 
 pub use freq::{
     Bode, FreqEval, FreqResponse, bode, default_frequencies, freqresp, logspace, nyquist, sigma,
+};
+pub use loops::{
+    LoopBreak, LoopSens, LoopSigma, MultiloopMargins, loop_sigma, loopsens, multiloop_margins,
 };
 pub use margins::{
     AllMargins, Crossing, Margins, Peaks, allmargin, allmargin_tf, margin, margin_tf,

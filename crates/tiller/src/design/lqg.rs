@@ -42,6 +42,8 @@ pub struct LqgDesign {
     pub poles_estimator: Vec<c64>,
     /// Regulator solver report.
     pub report: Report,
+    /// The sample time of the plant (and of the controller).
+    pub ts: f64,
 }
 
 /// Designs the velocity-form LQG of a discrete model (square: m = p). `q_kf = None` means
@@ -54,13 +56,13 @@ pub fn lqg_velocity(
     r_kf: MatRef<f64>,
 ) -> Result<LqgDesign> {
     super::no_delay(sys, "the velocity-form LQG")?;
-    if !sys.domain().is_discrete() {
+    let Some(ts) = sys.ts() else {
         return Err(DesignError::Domain {
             design: "the velocity-form LQG",
             needs: "discrete",
             hint: "",
         });
-    }
+    };
     let (n, m, p) = (sys.n(), sys.m(), sys.p());
     if m != p {
         return Err(DesignError::NotSquare {
@@ -121,6 +123,7 @@ pub fn lqg_velocity(
         kalman,
         poles_regulator: reg.poles,
         report: reg.report,
+        ts,
     })
 }
 

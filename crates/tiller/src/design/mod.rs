@@ -3,6 +3,7 @@
 //! and MATLAB's LQI, each handing its gains to a tiller-core runtime; and the classical
 //! PID tuning rules of the angular-bench case study ([`tune_fopdt`]).
 
+mod controller;
 mod decouple;
 mod kalman;
 mod lq;
@@ -11,6 +12,7 @@ mod pid;
 mod runtime;
 mod tracking;
 
+pub use controller::{feedback_part, measured_plant};
 pub use decouple::{CANCEL_TOL, DecouplerKind, Decoupling, decouple, rga, rga_freq};
 pub use kalman::{Kalman, dlqe, lqe};
 pub use lq::{Lq, dlqr, dlqr_with, lqr, lqr_sys, lqr_with};

@@ -41,18 +41,20 @@ pub struct Dlqti {
     pub c: Mat<f64>,
     /// Solver report.
     pub report: Report,
+    /// The sample time of the plant (and of the controller).
+    pub ts: f64,
 }
 
 /// DLQT-I of a discrete model with output weight Q (p×p) and input weight R (m×m).
 pub fn dlqt_i(sys: &StateSpace, q: MatRef<f64>, r: MatRef<f64>) -> Result<Dlqti> {
     super::no_delay(sys, "DLQT-I")?;
-    if !sys.domain().is_discrete() {
+    let Some(ts) = sys.ts() else {
         return Err(DesignError::Domain {
             design: "DLQT-I",
             needs: "discrete",
             hint: " (add discretize = { ts, method })",
         });
-    }
+    };
     let (n, m, p) = (sys.n(), sys.m(), sys.p());
     super::dims("Q", q, p, p)?;
     super::dims("R", r, m, m)?;
@@ -82,6 +84,7 @@ pub fn dlqt_i(sys: &StateSpace, q: MatRef<f64>, r: MatRef<f64>) -> Result<Dlqti>
         k,
         poles: s.poles,
         report: s.report,
+        ts,
     })
 }
 
@@ -148,9 +151,9 @@ pub struct Lqi {
     /// Solver report.
     pub report: Report,
     /// C and D of the plant and its sample time, kept for the runtime.
-    c: Mat<f64>,
-    d: Mat<f64>,
-    ts: Option<f64>,
+    pub(super) c: Mat<f64>,
+    pub(super) d: Mat<f64>,
+    pub(super) ts: Option<f64>,
 }
 
 impl Lqi {

@@ -9,6 +9,7 @@ mod design_cases;
 mod engine;
 mod freq;
 mod ident;
+mod loops;
 mod methods;
 mod nonlinear;
 mod pid;
