@@ -266,11 +266,7 @@ fn table(text: &mut String, w: &[f64], sets: &[(&str, &Vec<Vec<f64>>)]) {
 type Panel<'a> = (&'a str, &'a Vec<Vec<f64>>, Option<(f64, f64)>);
 
 /// Panels of singular values in dB over log ω, each with 0 dB and its peak marked.
-fn figure(
-    title: String,
-    w: &[f64],
-    panels: &[Panel],
-) -> plot::PlaneFigure {
+fn figure(title: String, w: &[f64], panels: &[Panel]) -> plot::PlaneFigure {
     let lw: Vec<f64> = w.iter().map(|x| x.log10()).collect();
     let panels = panels
         .iter()

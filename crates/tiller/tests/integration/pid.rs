@@ -299,6 +299,19 @@ fn bench_closed_loops_tables_12_15_17() {
         );
         assert!((st - ts).abs() <= 0.05, "K = {k}, a = {a}: {st} s");
     }
+    // The case file's 0.85 s is itself rounded to 0.01 s: inside that rounding, at
+    // L = 0.8498 s, both overshoots are within the 0.01 pp (25.7457 %, 20.9483 %);
+    // the settling times cannot move (10.66 s, 7.71 s) and agree with the one-decimal print.
+    let g = Fopdt::new(0.6365, 3.7412, 0.8498).unwrap();
+    for (k, a, os, ts) in [(1.6, 1.3, 25.74, 10.7), (2.6, 1.2, 20.95, 7.7)] {
+        let m = pid_step_metrics(&g, &PidGains::from_k_a(k, a).unwrap(), &o).unwrap();
+        assert!(
+            (m.overshoot - os).abs() <= 0.01,
+            "K = {k}: {} %",
+            m.overshoot
+        );
+        assert!((m.settling_time.unwrap() - ts).abs() <= 0.05);
+    }
     // Errors name the parameter.
     assert!(PidGains::from_k_a(1.0, 0.0).is_err());
     let bad = LoopOptions { t_final: -1.0, ..o };
