@@ -482,8 +482,7 @@ impl Arx {
         F: Fn(usize, usize, f64) -> f64 + Sync,
     {
         self.check_data(data)?;
-        let o = self.orders;
-        let (p, lag, n) = (o.params(self.ny, self.nu), o.lag(), data.len());
+        let (lag, n) = (self.orders.lag(), data.len());
         let (head, skip) = if from_lag {
             (0, lag.min(n))
         } else {
@@ -497,16 +496,72 @@ impl Arx {
             o_j.par_chunks_mut(BLOCK)
                 .enumerate()
                 .for_each(|(c, chunk)| {
-                    let mut phi = vec![0.0; p];
-                    let k0 = c * BLOCK + skip;
-                    for (k, v) in (k0..).zip(chunk.iter_mut()).skip(lag.saturating_sub(k0)) {
-                        arx_regressor(&o, data.outputs(), data.inputs(), k, &mut phi);
-                        *v = f(j, k, dot(&phi, th));
+                    let k0 = (c * BLOCK + skip).max(lag);
+                    let at = k0 - (c * BLOCK + skip);
+                    let part = &mut chunk[at..];
+                    self.terms(th, data, true, k0, part);
+                    for (k, v) in (k0..).zip(part.iter_mut()) {
+                        *v = f(j, k, *v);
                     }
                 });
             out.push(o_j);
         }
         Ok(out)
+    }
+
+    /// Writes φ(k)ᵀθ for k = k0… into `out` (k0 ≥ lag), the output terms only when
+    /// `outputs`: one shifted axpy per coefficient over the block, so the sums run along
+    /// contiguous slices (vectorised) instead of a regressor rebuilt per sample. Each
+    /// sample's terms are added in the regressor's order.
+    fn terms(&self, th: &[f64], data: &IdData, outputs: bool, k0: usize, out: &mut [f64]) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // The same operations in the same order on wider lanes (no fused
+            // multiply-adds): the same numbers bit for bit.
+            #[target_feature(enable = "avx2")]
+            unsafe fn avx2(
+                m: &Arx,
+                th: &[f64],
+                d: &IdData,
+                outputs: bool,
+                k0: usize,
+                out: &mut [f64],
+            ) {
+                m.terms_body(th, d, outputs, k0, out)
+            }
+            // SAFETY: the CPU has AVX2 (checked just above).
+            return unsafe { avx2(self, th, data, outputs, k0, out) };
+        }
+        self.terms_body(th, data, outputs, k0, out)
+    }
+
+    #[inline(always)]
+    fn terms_body(&self, th: &[f64], data: &IdData, outputs: bool, k0: usize, out: &mut [f64]) {
+        let o = self.orders;
+        let (na, nb, len) = (o.na, o.nb, out.len());
+        out.iter_mut().for_each(|v| *v = 0.0);
+        let mut at = 0;
+        for yl in data.outputs() {
+            if outputs {
+                for i in 1..=na {
+                    let c = -th[at + i - 1];
+                    for (v, s) in out.iter_mut().zip(&yl[k0 - i..k0 - i + len]) {
+                        *v += c * s;
+                    }
+                }
+            }
+            at += na;
+        }
+        for um in data.inputs() {
+            for i in 0..nb {
+                let c = th[at + i];
+                let from = k0 - o.nk - i;
+                for (v, s) in out.iter_mut().zip(&um[from..from + len]) {
+                    *v += c * s;
+                }
+            }
+            at += nb;
+        }
     }
 
     /// Free-run simulation from the measured inputs, started from the measured first
@@ -519,27 +574,41 @@ impl Arx {
     pub fn simulate(&self, data: &IdData) -> Result<Vec<Vec<f64>>, IdentError> {
         self.check_data(data)?;
         let o = self.orders;
-        let (n, lag, ny, na, nb) = (data.len(), o.lag(), self.ny, o.na, o.nb);
+        let (n, lag, ny, na) = (data.len(), o.lag(), self.ny, o.na);
         const BLOCK: usize = 1 << 14;
         let mut sim: Vec<Vec<f64>> = Vec::with_capacity(ny);
         for (j, th) in self.theta.iter().enumerate() {
-            let b = &th[ny * na..];
+            // The input terms first, in parallel blocks; the output recursion after.
             let mut x = vec![0.0; n];
             x.par_chunks_mut(BLOCK).enumerate().for_each(|(c, chunk)| {
-                let k0 = c * BLOCK;
-                for (k, v) in (k0..).zip(chunk.iter_mut()).skip(lag.saturating_sub(k0)) {
-                    let mut acc = 0.0;
-                    for (um, bm) in data.inputs().iter().zip(b.chunks_exact(nb.max(1))) {
-                        for (i, bi) in bm.iter().enumerate() {
-                            acc += bi * um[k - o.nk - i];
-                        }
-                    }
-                    *v = acc;
+                let k0 = (c * BLOCK).max(lag);
+                if k0 < c * BLOCK + chunk.len() {
+                    self.terms(th, data, false, k0, &mut chunk[k0 - c * BLOCK..]);
                 }
             });
             let head = lag.min(n);
             x[..head].copy_from_slice(&data.y(j)[..head]);
             sim.push(x);
+        }
+        if ny == 1 {
+            // SISO: the y(k − 1) term last, so only one product and one subtraction lie
+            // on the sample-to-sample chain.
+            let a = &self.theta[0][..na];
+            let y = &mut sim[0];
+            for k in lag..n {
+                let mut acc = y[k];
+                for i in (2..=na).rev() {
+                    acc -= a[i - 1] * y[k - i];
+                }
+                if na >= 1 {
+                    acc -= a[0] * y[k - 1];
+                }
+                if !acc.is_finite() {
+                    return Err(IdentError::Diverged { sample: k });
+                }
+                y[k] = acc;
+            }
+            return Ok(sim);
         }
         for k in lag..n {
             for j in 0..ny {
@@ -604,4 +673,55 @@ pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
 /// `s·m`.
 pub(crate) fn scaled(m: &Mat<f64>, s: f64) -> Mat<f64> {
     Mat::from_fn(m.nrows(), m.ncols(), |i, j| s * m[(i, j)])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two outputs, two inputs, pseudo-random signals, and several orders.
+    fn data(n: usize) -> IdData {
+        let mut seed = 7u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let u: Vec<Vec<f64>> = (0..2).map(|_| (0..n).map(|_| rnd()).collect()).collect();
+        let y: Vec<Vec<f64>> = (0..2).map(|_| (0..n).map(|_| rnd()).collect()).collect();
+        IdData::new(0.1, u, y).unwrap()
+    }
+
+    #[test]
+    fn block_terms_are_the_regressor_products() {
+        let d = data(40_000);
+        for o in [
+            ArxOrders::new(2, 3, 2),
+            ArxOrders::new(1, 1, 0),
+            ArxOrders::new(0, 2, 1),
+            ArxOrders::new(3, 0, 1),
+        ] {
+            let m = arx(&d, o).unwrap();
+            let (lag, p) = (o.lag(), o.params(2, 2));
+            let pred = m.predict(&d).unwrap();
+            let eps = m.residuals(&d).unwrap();
+            let mut phi = vec![0.0; p];
+            for j in 0..2 {
+                assert_eq!(&pred[j][..lag], &d.y(j)[..lag]);
+                for k in (lag..d.len()).step_by(997).chain([d.len() - 1]) {
+                    arx_regressor(&o, d.outputs(), d.inputs(), k, &mut phi);
+                    let want: f64 = phi.iter().zip(m.theta(j)).map(|(a, b)| a * b).sum();
+                    assert!((pred[j][k] - want).abs() < 1e-12, "{o:?} y{j} k={k}");
+                    assert!((eps[j][k - lag] - (d.y(j)[k] - want)).abs() < 1e-12);
+                }
+                // The AVX2 build and the baseline give the same bits.
+                let mut a = vec![0.0; 5000];
+                let mut b = a.clone();
+                m.terms(m.theta(j), &d, true, lag + 3, &mut a);
+                m.terms_body(m.theta(j), &d, true, lag + 3, &mut b);
+                assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()));
+            }
+        }
+    }
 }

@@ -58,6 +58,12 @@ where
     stack_r(&parts, cols)
 }
 
+/// Householder reflections applied one at a time (faer's block size 1). A regression is
+/// narrow (p + ny columns, about ten): the blocked form's trailing updates are then tiny
+/// matrix products whose packing costs more than they save; unblocked, the ARX(4, 4, 1)
+/// bench's 62 blocks of 16 384 × 9 factor in 12 ms instead of 25 ms.
+const HOUSEHOLDER_BLOCK: usize = 1;
+
 /// A block buffer with the workspace of faer's in-place Householder QR.
 struct BlockQr {
     a: Mat<f64>,
@@ -67,7 +73,7 @@ struct BlockQr {
 
 impl BlockQr {
     fn new(rows: usize, cols: usize) -> BlockQr {
-        let bs = factor::recommended_block_size::<f64>(rows, cols);
+        let bs = HOUSEHOLDER_BLOCK;
         let req = factor::qr_in_place_scratch::<f64>(rows, cols, bs, Par::Seq, Default::default());
         BlockQr {
             a: Mat::zeros(rows, cols),
@@ -84,7 +90,7 @@ impl BlockQr {
             return out;
         }
         let k = rows.min(q);
-        let bs = factor::recommended_block_size::<f64>(rows, q).min(self.h.nrows());
+        let bs = HOUSEHOLDER_BLOCK.min(self.h.nrows());
         let a = self.a.as_mut().subrows_mut(0, rows);
         let h = self.h.as_mut().submatrix_mut(0, 0, bs.max(1), k);
         factor::qr_in_place(

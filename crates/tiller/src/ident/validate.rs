@@ -224,40 +224,7 @@ pub(crate) fn lagged_dots(a: &[f64], b: &[f64], m: usize) -> Vec<f64> {
         .into_par_iter()
         .map(|blk| {
             let k0 = blk * BLOCK;
-            let k1 = (k0 + BLOCK).min(n);
-            let mut r = vec![0.0; m + 1];
-            // Eight lags at a time: each b(k) meets the eight a(k + τ) next to each other,
-            // one load of a per product instead of two.
-            for t0 in (0..=m).step_by(8) {
-                let g = (m + 1 - t0).min(8);
-                let mut acc = [0.0; 8];
-                let full = k1.min(n.saturating_sub(t0 + 7)).max(k0);
-                if g == 8 {
-                    for k in k0..full {
-                        let bk = b[k];
-                        if let Ok(w) = <&[f64; 8]>::try_from(&a[k + t0..k + t0 + 8]) {
-                            for i in 0..8 {
-                                acc[i] += w[i] * bk;
-                            }
-                        }
-                    }
-                } else {
-                    for k in k0..full {
-                        for i in 0..g {
-                            acc[i] += a[k + t0 + i] * b[k];
-                        }
-                    }
-                }
-                for k in full..k1 {
-                    for i in 0..g {
-                        if k + t0 + i < n {
-                            acc[i] += a[k + t0 + i] * b[k];
-                        }
-                    }
-                }
-                r[t0..t0 + g].copy_from_slice(&acc[..g]);
-            }
-            r
+            lagged_block_best(a, b, k0, (k0 + BLOCK).min(n), m)
         })
         .collect();
     let mut out = vec![0.0; m + 1];
@@ -267,6 +234,76 @@ pub(crate) fn lagged_dots(a: &[f64], b: &[f64], m: usize) -> Vec<f64> {
         }
     }
     out
+}
+
+/// [`lagged_block`] in its AVX2 build when the CPU has AVX2: the same operations in the
+/// same order on wider lanes (no fused multiply-adds), so the same sums bit for bit.
+fn lagged_block_best(a: &[f64], b: &[f64], k0: usize, k1: usize, m: usize) -> Vec<f64> {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        #[target_feature(enable = "avx2")]
+        unsafe fn avx2(a: &[f64], b: &[f64], k0: usize, k1: usize, m: usize) -> Vec<f64> {
+            lagged_block(a, b, k0, k1, m)
+        }
+        // SAFETY: the CPU has AVX2 (checked just above).
+        return unsafe { avx2(a, b, k0, k1, m) };
+    }
+    lagged_block(a, b, k0, k1, m)
+}
+
+/// The lagged sums of [`lagged_dots`] over the samples k0..k1.
+#[inline(always)]
+fn lagged_block(a: &[f64], b: &[f64], k0: usize, k1: usize, m: usize) -> Vec<f64> {
+    let n = a.len().min(b.len());
+    let mut r = vec![0.0; m + 1];
+    // Eight lags at a time: each b(k) meets the eight a(k + τ) next to each other,
+    // one load of a per product instead of two.
+    for t0 in (0..=m).step_by(8) {
+        let g = (m + 1 - t0).min(8);
+        let mut acc = [0.0; 8];
+        let full = k1.min(n.saturating_sub(t0 + 7)).max(k0);
+        if g == 8 {
+            // Two samples a step into two sets of sums: the adds of one set wait
+            // on each other, so two sets keep twice as many in flight.
+            let mut acc2 = [0.0; 8];
+            let pairs = k0 + (full - k0) / 2 * 2;
+            for k in (k0..pairs).step_by(2) {
+                let (b0, b1) = (b[k], b[k + 1]);
+                if let Ok(w) = <&[f64; 9]>::try_from(&a[k + t0..k + t0 + 9]) {
+                    for i in 0..8 {
+                        acc[i] += w[i] * b0;
+                        acc2[i] += w[i + 1] * b1;
+                    }
+                }
+            }
+            for k in pairs..full {
+                let bk = b[k];
+                if let Ok(w) = <&[f64; 8]>::try_from(&a[k + t0..k + t0 + 8]) {
+                    for i in 0..8 {
+                        acc[i] += w[i] * bk;
+                    }
+                }
+            }
+            for i in 0..8 {
+                acc[i] += acc2[i];
+            }
+        } else {
+            for k in k0..full {
+                for i in 0..g {
+                    acc[i] += a[k + t0 + i] * b[k];
+                }
+            }
+        }
+        for k in full..k1 {
+            for i in 0..g {
+                if k + t0 + i < n {
+                    acc[i] += a[k + t0 + i] * b[k];
+                }
+            }
+        }
+        r[t0..t0 + g].copy_from_slice(&acc[..g]);
+    }
+    r
 }
 
 #[cfg(test)]
@@ -287,6 +324,12 @@ mod tests {
             let want: f64 = (0..n - t).map(|k| a[k + t] * b[k]).sum();
             assert!((v - want).abs() <= 1e-12 * want.abs().max(1.0), "lag {t}");
         }
+        // The AVX2 build and the baseline give the same bits.
+        let (x, y) = (
+            lagged_block_best(&a, &b, 0, n, 30),
+            lagged_block(&a, &b, 0, n, 30),
+        );
+        assert!(x.iter().zip(&y).all(|(p, q)| p.to_bits() == q.to_bits()));
         // More lags than samples: the empty sums are 0.
         assert_eq!(lagged_dots(&a[..3], &b[..3], 5)[4], 0.0);
     }

@@ -443,10 +443,33 @@ fn fast_prefix(s: &[u8], mut i: usize) -> Option<(f64, usize)> {
 }
 
 /// Reads decimal digits at `s[*i..]` into `m` (wrapping: only used with at most 15
-/// significant digits); returns how many digits it read.
+/// significant digits); returns how many digits it read. Eight bytes at a time where
+/// eight remain (SWAR: a run of any length costs one load and three multiplications, and
+/// no branch on each digit, whose exit the CPU cannot predict); byte by byte at the end.
 #[inline(always)]
 fn digits(s: &[u8], i: &mut usize, m: &mut u64) -> usize {
     let start = *i;
+    while let Some(w) = s.get(*i..*i + 8) {
+        let mut b = [0u8; 8];
+        b.copy_from_slice(w);
+        // Little-endian: byte 0 is the first character, the most significant digit.
+        let x = u64::from_le_bytes(b).wrapping_sub(0x3030_3030_3030_3030);
+        // A byte's high bit is set here when it is not a digit (below '0': it wrapped;
+        // above '9': adding 0x76 carries it past 0x7f). Borrows and carries only move
+        // upwards, so the lowest flagged byte is the first non-digit.
+        let bad = (x | x.wrapping_add(0x7676_7676_7676_7676)) & 0x8080_8080_8080_8080;
+        let n = (bad.trailing_zeros() / 8) as usize;
+        if n == 0 {
+            return *i - start;
+        }
+        // The n digits moved to the top bytes; the zero bytes below are leading zeros.
+        let v = if n == 8 { x } else { x << (8 * (8 - n)) };
+        *m = m.wrapping_mul(POW10_U64[n]).wrapping_add(swar8(v));
+        *i += n;
+        if n < 8 {
+            return *i - start;
+        }
+    }
     while let Some(&c) = s.get(*i) {
         let d = c.wrapping_sub(b'0');
         if d > 9 {
@@ -456,6 +479,29 @@ fn digits(s: &[u8], i: &mut usize, m: &mut u64) -> usize {
         *i += 1;
     }
     *i - start
+}
+
+/// 10⁰ … 10⁸.
+const POW10_U64: [u64; 9] = [
+    1,
+    10,
+    100,
+    1_000,
+    10_000,
+    100_000,
+    1_000_000,
+    10_000_000,
+    100_000_000,
+];
+
+/// The value of eight digit bytes (0–9 each, the first the most significant): pairs, then
+/// quadruples, then the whole, each by one multiplication that adds a lane to ten, a
+/// hundred or ten thousand times its neighbour.
+#[inline(always)]
+fn swar8(x: u64) -> u64 {
+    let x = (x.wrapping_mul(10) + (x >> 8)) & 0x00ff_00ff_00ff_00ff;
+    let x = (x.wrapping_mul(100) + (x >> 16)) & 0x0000_ffff_0000_ffff;
+    (x.wrapping_mul(10_000) + (x >> 32)) & 0xffff_ffff
 }
 
 #[cfg(test)]
@@ -503,6 +549,37 @@ mod tests {
             parse_f64(b"12345678901234567890"),
             Some(1.2345678901234567e19)
         );
+    }
+
+    #[test]
+    fn eight_at_a_time_equals_digit_by_digit() {
+        // Every run length 0..=20 at every alignment, followed by a non-digit or the end.
+        let digits_ref = |s: &[u8]| -> (usize, u64) {
+            let n = s.iter().take_while(|c| c.is_ascii_digit()).count();
+            let m = s[..n].iter().fold(0u64, |m, &c| {
+                m.wrapping_mul(10).wrapping_add((c - b'0') as u64)
+            });
+            (n, m)
+        };
+        let pool = b"9081726354";
+        for len in 0..=20 {
+            for pad in 0..8 {
+                for tail in [&b""[..], b",", b".5", b"/", b":", b"e3\n"] {
+                    let mut s: Vec<u8> = vec![b' '; pad];
+                    s.extend((0..len).map(|k| pool[(k * 7 + len) % 10]));
+                    s.extend_from_slice(tail);
+                    let (mut i, mut m) = (pad, 0u64);
+                    let n = digits(&s, &mut i, &mut m);
+                    assert_eq!(
+                        (n, m),
+                        digits_ref(&s[pad..]),
+                        "{:?}",
+                        String::from_utf8_lossy(&s)
+                    );
+                    assert_eq!(i, pad + n);
+                }
+            }
+        }
     }
 
     #[test]
