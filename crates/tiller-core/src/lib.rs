@@ -20,6 +20,7 @@
 extern crate std;
 
 mod dlqti;
+pub mod frame;
 mod layout;
 mod lqg;
 mod lqg_fixed;

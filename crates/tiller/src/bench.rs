@@ -488,3 +488,61 @@ pub fn bench_pid_grid(budget_s: f64) -> GridRow {
         timing,
     }
 }
+
+/// One row of the frame codec benchmark.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrameRow {
+    /// Reals in the payload.
+    pub values: usize,
+    /// Bytes on the wire per frame.
+    pub wire_bytes: usize,
+    /// One encode + decode (the timing of a batch of 1000, divided).
+    pub timing: Timing,
+}
+
+/// `frame_roundtrip`: a MEASURE of six f64 values (y and r of a 3-output loop) built,
+/// COBS-framed with its CRC, and decoded byte by byte by a [`tiller_core::frame::Decoder`]
+/// back into six values, 1000 times per repetition.
+pub fn bench_frame_roundtrip(budget_s: f64) -> FrameRow {
+    use tiller_core::frame::{Decoder, Format, MsgType, encode_frame, measure_payload, read_reals};
+    const BATCH: usize = 1000;
+    let (y, r) = ([0.1, -0.2, 0.3], [1.0, 0.5, -0.25]);
+    let mut payload = [0u8; 64];
+    let mut wire = [0u8; 80];
+    let mut dec = Decoder::<128>::new();
+    let mut one = |k: u32| {
+        let n = measure_payload(Format::F64, k, &y, &r, &mut payload).expect("fits");
+        let len = encode_frame(MsgType::Measure, k as u16, &payload[..n], &mut wire).expect("fits");
+        let mut back = [0.0f64; 6];
+        for &b in &wire[..len] {
+            if let Some(Ok(f)) = dec.push(b) {
+                let kk = read_reals(Format::F64, f.payload, &mut back).expect("six values");
+                std::hint::black_box((kk, back));
+            }
+        }
+    };
+    let mut k = 0u32;
+    let t = time(
+        || {
+            for _ in 0..BATCH {
+                one(std::hint::black_box(k));
+                k = k.wrapping_add(1);
+            }
+        },
+        budget_s,
+        10_000,
+    );
+    let per = |x: f64| x / BATCH as f64;
+    FrameRow {
+        values: 6,
+        wire_bytes: {
+            let n = measure_payload(Format::F64, 0, &y, &r, &mut payload).expect("fits");
+            encode_frame(MsgType::Measure, 0, &payload[..n], &mut wire).expect("fits")
+        },
+        timing: Timing {
+            median_s: per(t.median_s),
+            min_s: per(t.min_s),
+            reps: t.reps,
+        },
+    }
+}

@@ -7,7 +7,16 @@ use serde_json::{Map, Value, json};
 use std::fmt::Write;
 
 /// Workload names, in run order.
-pub const WORKLOADS: &[&str] = &["c2d", "dare", "sim", "nonlinear", "arx", "rls", "pid_grid"];
+pub const WORKLOADS: &[&str] = &[
+    "c2d",
+    "dare",
+    "sim",
+    "nonlinear",
+    "arx",
+    "rls",
+    "pid_grid",
+    "frame_roundtrip",
+];
 
 /// Runs every workload, or only `only`.
 pub fn run(only: Option<&str>, budget: f64) -> Result<Output, CliError> {
@@ -188,6 +197,32 @@ pub fn run(only: Option<&str>, budget: f64) -> Result<Output, CliError> {
         json.insert(
             name.into(),
             json!([{c1: v1, c2: v2, "median_s": out::num(timing.median_s), "min_s": out::num(timing.min_s), "reps": timing.reps}]),
+        );
+    }
+    if only.is_none_or(|o| o == "frame_roundtrip") {
+        let r = tiller::bench::bench_frame_roundtrip(budget);
+        let _ = writeln!(
+            t,
+            "frame_roundtrip (a MEASURE of {} f64 values: payload, COBS frame with CRC, decoded byte by byte)",
+            r.values
+        );
+        let _ = writeln!(
+            t,
+            "{:>9} {:>9} {:>14} {:>14} {:>7}",
+            "values", "bytes", "median (us)", "min (us)", "reps"
+        );
+        let _ = writeln!(
+            t,
+            "{:>9} {:>9} {:>14.3} {:>14.3} {:>7}",
+            r.values,
+            r.wire_bytes,
+            r.timing.median_s * 1e6,
+            r.timing.min_s * 1e6,
+            r.timing.reps
+        );
+        json.insert(
+            "frame_roundtrip".into(),
+            json!([{"values": r.values, "wire_bytes": r.wire_bytes, "median_s": out::num(r.timing.median_s), "min_s": out::num(r.timing.min_s), "reps": r.timing.reps}]),
         );
     }
     Ok(Output {
