@@ -20,6 +20,7 @@
 extern crate std;
 
 mod dlqti;
+mod filter;
 pub mod frame;
 mod layout;
 mod lqg;
@@ -30,6 +31,7 @@ mod real;
 mod state_feedback;
 
 pub use dlqti::Dlqti;
+pub use filter::ComplementaryFilter;
 pub use layout::{Columns, dot, gemv, gemv_fixed, gemv_inline};
 pub use lqg::{BadBlock, Lqg};
 pub use lqg_fixed::LqgFixed;

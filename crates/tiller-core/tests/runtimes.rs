@@ -516,3 +516,30 @@ fn gemv_sums_in_the_documented_order_for_every_size() {
     }
     sizes!(1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17);
 }
+
+#[test]
+fn complementary_filter_follows_its_law() {
+    use tiller_core::ComplementaryFilter;
+    assert!(ComplementaryFilter::new(1.5f64, 0.01).is_none());
+    assert!(ComplementaryFilter::new(-0.1f64, 0.01).is_none());
+    assert!(ComplementaryFilter::new(0.5f64, 0.0).is_none());
+    assert!(ComplementaryFilter::new(0.5f64, f64::INFINITY).is_none());
+    let (a, dt) = (0.9f64, 0.02);
+    let mut f = ComplementaryFilter::new(a, dt).unwrap();
+    assert!((f.time_constant() - 0.18).abs() < 1e-12);
+    // Against the recursion written out, on a varying rate and angle.
+    let mut theta = 0.0f64;
+    for k in 0..200 {
+        let (w, acc) = ((k as f64 * 0.1).sin(), (k as f64 * 0.05).cos() * 3.0);
+        theta = a * (theta + w * dt) + (1.0 - a) * acc;
+        assert_eq!(f.update(w, acc), theta, "k = {k}");
+    }
+    assert_eq!(f.angle(), theta);
+    // α = 1 integrates the gyroscope alone; α = 0 is the accelerometer alone.
+    let mut g = ComplementaryFilter::new(1.0f64, 0.5).unwrap();
+    g.reset(1.0);
+    assert_eq!(g.update(2.0, 100.0), 2.0);
+    assert!(g.time_constant().is_infinite());
+    let mut h = ComplementaryFilter::new(0.0f32, 0.5).unwrap();
+    assert_eq!(h.update(2.0, 7.0), 7.0);
+}
