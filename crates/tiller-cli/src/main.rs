@@ -1,7 +1,7 @@
 //! The `tiller` binary: parse the command line, run one subcommand, print its table or
 //! its JSON object, exit 0 (success), 2 (bad input) or 1 (numerical failure).
 
-use clap::{Parser, Subcommand};
+use clap::{Args, Parser, Subcommand};
 use std::io::Write;
 use std::path::PathBuf;
 use tiller_cli::cmd::{self, Output};
@@ -23,6 +23,30 @@ struct Cli {
 
 // One value per process: the size of its largest variant costs nothing.
 #[allow(clippy::large_enum_variant)]
+/// The frequency grid of `bode` and `sigma`.
+#[derive(Args)]
+struct GridArgs {
+    /// Lowest frequency, rad/s (default: a decade below the slowest pole or zero).
+    #[arg(long, allow_negative_numbers = true)]
+    wmin: Option<f64>,
+    /// Highest frequency, rad/s (default: a decade above the fastest, or pi/Ts).
+    #[arg(long, allow_negative_numbers = true)]
+    wmax: Option<f64>,
+    /// Number of log-spaced frequencies.
+    #[arg(long, default_value_t = 500)]
+    points: usize,
+}
+
+impl GridArgs {
+    fn grid(&self) -> cmd::freq::Grid {
+        cmd::freq::Grid {
+            wmin: self.wmin,
+            wmax: self.wmax,
+            points: self.points,
+        }
+    }
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Poles, zeros, DC gain, controllability/observability ranks and stability of a model.
@@ -138,15 +162,8 @@ enum Command {
     Bode {
         /// Model file.
         file: PathBuf,
-        /// Lowest frequency, rad/s (default: a decade below the slowest pole or zero).
-        #[arg(long, allow_negative_numbers = true)]
-        wmin: Option<f64>,
-        /// Highest frequency, rad/s (default: a decade above the fastest, or pi/Ts).
-        #[arg(long, allow_negative_numbers = true)]
-        wmax: Option<f64>,
-        /// Number of log-spaced frequencies.
-        #[arg(long, default_value_t = 500)]
-        points: usize,
+        #[command(flatten)]
+        grid: GridArgs,
         /// Draw magnitude and phase to this PNG or SVG file.
         #[arg(long)]
         plot: Option<PathBuf>,
@@ -162,15 +179,8 @@ enum Command {
         /// sensors, L = P K).
         #[arg(long, default_value = "input")]
         at: String,
-        /// Lowest frequency, rad/s (default: a decade below the slowest pole or zero).
-        #[arg(long, allow_negative_numbers = true)]
-        wmin: Option<f64>,
-        /// Highest frequency, rad/s (default: a decade above the fastest, or pi/Ts).
-        #[arg(long, allow_negative_numbers = true)]
-        wmax: Option<f64>,
-        /// Number of log-spaced frequencies.
-        #[arg(long, default_value_t = 500)]
-        points: usize,
+        #[command(flatten)]
+        grid: GridArgs,
         /// Draw the singular values (L, S and T panels) to this PNG or SVG file.
         #[arg(long)]
         plot: Option<PathBuf>,
@@ -359,38 +369,15 @@ fn run(cli: &Cli) -> Result<Output, CliError> {
                 ti: *ti,
             },
         ),
-        Command::Bode {
-            file,
-            wmin,
-            wmax,
-            points,
-            plot,
-        } => cmd::freq::run_bode(
-            file,
-            cmd::freq::Grid {
-                wmin: *wmin,
-                wmax: *wmax,
-                points: *points,
-            },
-            plot.as_deref(),
-        ),
+        Command::Bode { file, grid, plot } => {
+            cmd::freq::run_bode(file, grid.grid(), plot.as_deref())
+        }
         Command::Sigma {
             file,
             at,
-            wmin,
-            wmax,
-            points,
+            grid,
             plot,
-        } => cmd::sigma::run(
-            file,
-            at,
-            cmd::freq::Grid {
-                wmin: *wmin,
-                wmax: *wmax,
-                points: *points,
-            },
-            plot.as_deref(),
-        ),
+        } => cmd::sigma::run(file, at, grid.grid(), plot.as_deref()),
         Command::Margins { file, plot } => cmd::freq::run_margins(file, plot.as_deref()),
         Command::Rlocus { file, points, plot } => {
             cmd::freq::run_rlocus(file, *points, plot.as_deref())

@@ -89,4 +89,13 @@ fn main() {
         g.timing.min_s * 1e3,
         g.timing.reps
     );
+    let f = tiller::bench::bench_frame_roundtrip(1.0);
+    println!(
+        "frame_roundtrip: {} values, {} bytes: median {:.3} us, min {:.3} us, {} reps",
+        f.values,
+        f.wire_bytes,
+        f.timing.median_s * 1e6,
+        f.timing.min_s * 1e6,
+        f.timing.reps
+    );
 }

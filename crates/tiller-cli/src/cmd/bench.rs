@@ -148,9 +148,10 @@ pub fn run(only: Option<&str>, budget: f64) -> Result<Output, CliError> {
         }
         json.insert("nonlinear".into(), Value::Array(arr));
     }
-    // One-row workloads: (name, title, two count columns and their values, timing).
+    // One-row workloads: (name, title, two count columns and their values, timing), and
+    // the unit of the table (the JSON is in seconds).
     type OneRow = fn(f64) -> ([(&'static str, usize); 2], tiller::bench::Timing);
-    let one_rows: [(&str, &str, OneRow); 3] = [
+    let one_rows: [(&str, &str, OneRow, (&str, f64)); 4] = [
         (
             "arx",
             "arx (batch least squares by QR, ARX(4, 4, 1), 8 parameters) on 1e6 samples of a 4th-order ARX system",
@@ -158,6 +159,7 @@ pub fn run(only: Option<&str>, budget: f64) -> Result<Output, CliError> {
                 let r = tiller::bench::bench_arx(b);
                 ([("samples", r.samples), ("params", r.params)], r.timing)
             },
+            ("ms", 1e3),
         ),
         (
             "rls",
@@ -166,6 +168,7 @@ pub fn run(only: Option<&str>, budget: f64) -> Result<Output, CliError> {
                 let r = tiller::bench::bench_rls(b);
                 ([("samples", r.samples), ("params", r.params)], r.timing)
             },
+            ("ms", 1e3),
         ),
         (
             "pid_grid",
@@ -174,9 +177,22 @@ pub fn run(only: Option<&str>, budget: f64) -> Result<Output, CliError> {
                 let r = tiller::bench::bench_pid_grid(b);
                 ([("points", r.points), ("samples", r.samples)], r.timing)
             },
+            ("ms", 1e3),
+        ),
+        (
+            "frame_roundtrip",
+            "frame_roundtrip (a MEASURE of 6 f64 values: payload, COBS frame with CRC, decoded byte by byte)",
+            |b| {
+                let r = tiller::bench::bench_frame_roundtrip(b);
+                (
+                    [("values", r.values), ("wire_bytes", r.wire_bytes)],
+                    r.timing,
+                )
+            },
+            ("us", 1e6),
         ),
     ];
-    for (name, what, f) in one_rows {
+    for (name, what, f, (unit, scale)) in one_rows {
         if only.is_some_and(|o| o != name) {
             continue;
         }
@@ -184,45 +200,21 @@ pub fn run(only: Option<&str>, budget: f64) -> Result<Output, CliError> {
         let _ = writeln!(t, "{what}");
         let _ = writeln!(
             t,
-            "{c1:>9} {c2:>9} {:>14} {:>14} {:>7}",
-            "median (ms)", "min (ms)", "reps"
+            "{c1:>9} {c2:>10} {:>14} {:>14} {:>7}",
+            format!("median ({unit})"),
+            format!("min ({unit})"),
+            "reps"
         );
         let _ = writeln!(
             t,
-            "{v1:>9} {v2:>9} {:>14.3} {:>14.3} {:>7}",
-            timing.median_s * 1e3,
-            timing.min_s * 1e3,
+            "{v1:>9} {v2:>10} {:>14.3} {:>14.3} {:>7}",
+            timing.median_s * scale,
+            timing.min_s * scale,
             timing.reps
         );
         json.insert(
             name.into(),
             json!([{c1: v1, c2: v2, "median_s": out::num(timing.median_s), "min_s": out::num(timing.min_s), "reps": timing.reps}]),
-        );
-    }
-    if only.is_none_or(|o| o == "frame_roundtrip") {
-        let r = tiller::bench::bench_frame_roundtrip(budget);
-        let _ = writeln!(
-            t,
-            "frame_roundtrip (a MEASURE of {} f64 values: payload, COBS frame with CRC, decoded byte by byte)",
-            r.values
-        );
-        let _ = writeln!(
-            t,
-            "{:>9} {:>9} {:>14} {:>14} {:>7}",
-            "values", "bytes", "median (us)", "min (us)", "reps"
-        );
-        let _ = writeln!(
-            t,
-            "{:>9} {:>9} {:>14.3} {:>14.3} {:>7}",
-            r.values,
-            r.wire_bytes,
-            r.timing.median_s * 1e6,
-            r.timing.min_s * 1e6,
-            r.timing.reps
-        );
-        json.insert(
-            "frame_roundtrip".into(),
-            json!([{"values": r.values, "wire_bytes": r.wire_bytes, "median_s": out::num(r.timing.median_s), "min_s": out::num(r.timing.min_s), "reps": r.timing.reps}]),
         );
     }
     Ok(Output {

@@ -217,13 +217,8 @@ mod tests {
         let (nm, nr, m) = (rt.n_measurements(), rt.n_references(), rt.n_controls());
         assert_eq!((sys.m(), sys.p()), (nm + nr, m));
         let mut x = vec![0.0; sys.n()];
-        let mut seed = 12345u64;
-        let mut rnd = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut rng = crate::rng::Rng::new(12345);
+        let mut rnd = || rng.uniform() - 0.5;
         let mut u = vec![0.0; m];
         for k in 0..60 {
             let v: Vec<f64> = (0..nm + nr).map(|_| rnd()).collect();

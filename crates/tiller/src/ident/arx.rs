@@ -681,13 +681,8 @@ mod tests {
 
     /// Two outputs, two inputs, pseudo-random signals, and several orders.
     fn data(n: usize) -> IdData {
-        let mut seed = 7u64;
-        let mut rnd = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut rng = crate::rng::Rng::new(7);
+        let mut rnd = || rng.uniform() - 0.5;
         let u: Vec<Vec<f64>> = (0..2).map(|_| (0..n).map(|_| rnd()).collect()).collect();
         let y: Vec<Vec<f64>> = (0..2).map(|_| (0..n).map(|_| rnd()).collect()).collect();
         IdData::new(0.1, u, y).unwrap()
