@@ -171,6 +171,25 @@ fn frames_round_trip_and_fit_their_bound() {
     }
 }
 
+#[test]
+fn the_frame_bound_is_attained() {
+    assert_eq!(max_frame_len(0), 8);
+    assert_eq!(max_frame_len(248), 257);
+    assert_eq!(max_frame_len(600), 610);
+    // A body without zeros takes one code byte per started block of 254: the bound (with
+    // the delimiter) is exact unless the body fills its last block.
+    for body in 6..1200 {
+        let raw = vec![0x5Au8; body];
+        let n = enc(&raw).len() + 1;
+        let slack = usize::from(body % 254 == 0);
+        assert_eq!(
+            n + slack,
+            max_frame_len(body - BODY_OVERHEAD),
+            "body {body}"
+        );
+    }
+}
+
 /// What a frame of the stream should decode to.
 fn frame(k: usize) -> (MsgType, u16, Vec<u8>) {
     let len = (k * 37) % 90;
