@@ -299,6 +299,15 @@ fn riccati_bad_input() {
         1,
         "(A, B) is not stabilisable: the mode 1",
     );
+    // CAREX 2.5 at ε = 0: a double Hamiltonian eigenvalue at ±i that roundoff moves to
+    // −2.3e-8 ± i; refused, not returned.
+    fails(
+        "carex25.toml",
+        "a = [[3, 1], [4, 2]]\nb = [[1], [1]]\nq = [[-11, -5], [-5, -2]]\nr = [1]\n",
+        &["care"],
+        1,
+        "eigenvalues on the imaginary axis",
+    );
     // Not detectable on the boundary: an unobservable integrator.
     fails(
         "undet.toml",

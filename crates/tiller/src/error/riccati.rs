@@ -62,15 +62,13 @@ pub enum RiccatiError {
         eigenvalue: String,
     },
     /// The Hamiltonian/symplectic spectrum touches the stability boundary.
-    #[error(
-        "no stabilising solution: the {what} has eigenvalues on (or within roundoff of) the {boundary} (closest: {eigenvalue})"
-    )]
+    #[error("no stabilising solution: the {what} has eigenvalues on the {boundary}: {eigenvalue}")]
     Boundary {
         /// `symplectic pencil` or `Hamiltonian matrix`.
         what: &'static str,
         /// `unit circle` or `imaginary axis`.
         boundary: &'static str,
-        /// Closest eigenvalue, as text.
+        /// Which eigenvalues, and how near, as text.
         eigenvalue: String,
     },
     /// The method cannot take this problem.

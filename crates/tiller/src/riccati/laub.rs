@@ -64,7 +64,7 @@ fn stable_subspace_x(
         return Err(RiccatiError::Boundary {
             what,
             boundary,
-            eigenvalue: fmt_complex(z0),
+            eigenvalue: format!("eigenvalue {}", fmt_complex(z0)),
         });
     }
     let k = reorder(&mut sch, stable);
@@ -72,7 +72,7 @@ fn stable_subspace_x(
         return Err(RiccatiError::Boundary {
             what,
             boundary,
-            eigenvalue: format!("{k} stable eigenvalues instead of {n}"),
+            eigenvalue: format!("it has {k} stable eigenvalues instead of {n}"),
         });
     }
     let u11 = sch.u.submatrix(0, 0, n, n).to_owned();
@@ -105,7 +105,7 @@ pub(super) fn dare_schur(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>) -> Result<Mat
 }
 
 /// H = [[A, −G], [−Q, −Aᵀ]].
-fn hamiltonian(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>) -> Mat<f64> {
+pub(super) fn hamiltonian(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>) -> Mat<f64> {
     linalg::block2(
         a.as_ref(),
         (-g).as_ref(),

@@ -437,7 +437,47 @@ fn diagnose(red: &Reduced, kind: Kind, fallback: RiccatiError) -> RiccatiError {
             };
         }
     }
+    // A solver that failed near a double eigenvalue on the boundary (no convergence, a
+    // residual that Newton cannot lower) says so, from the spectrum itself.
+    if !matches!(fallback, RiccatiError::Boundary { .. })
+        && let Some((z, d, tau)) = near_boundary_eigenvalue(red, kind)
+    {
+        let (what, boundary) = boundary_names(kind);
+        return RiccatiError::Boundary {
+            what,
+            boundary,
+            eigenvalue: format!(
+                "eigenvalue {} is {d:.2e} from it, inside the roundoff threshold {tau:.2e} (√ε times the norm of the {what}); the solver failed there: {fallback}",
+                fmt_complex(z)
+            ),
+        };
+    }
     fallback
+}
+
+/// What the boundary test names: the matrix and its boundary.
+fn boundary_names(kind: Kind) -> (&'static str, &'static str) {
+    match kind {
+        Kind::Dare => ("symplectic pencil", "unit circle"),
+        Kind::Care => ("Hamiltonian matrix", "imaginary axis"),
+    }
+}
+
+/// The eigenvalue of the Hamiltonian (CARE) or of the symplectic matrix (DARE, A
+/// invertible) nearest the boundary, its distance and the threshold, when it is within
+/// [`boundary_threshold`].
+fn near_boundary_eigenvalue(red: &Reduced, kind: Kind) -> Option<(c64, f64, f64)> {
+    let m = match kind {
+        Kind::Care => laub::hamiltonian(&red.a, &red.g, &red.q),
+        Kind::Dare => laub::symplectic(&red.a, &red.g, &red.q).ok()?,
+    };
+    let ev = linalg::eigenvalues(m.as_ref()).ok()?;
+    let tau = boundary_threshold(kind, red.a.as_ref(), red.g.as_ref(), red.q.as_ref());
+    ev.iter()
+        .map(|&z| (z, boundary_gap(kind, z).abs()))
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .filter(|&(_, d)| d < tau)
+        .map(|(z, d)| (z, d, tau))
 }
 
 fn finish(
@@ -503,15 +543,38 @@ fn finish(
         .iter()
         .copied()
         .find(|&z| !crate::analysis::is_strictly_stable(z, kind.discrete()));
+    let (what, boundary) = boundary_names(kind);
     if let Some(z) = bad {
-        let (what, boundary) = match kind {
-            Kind::Dare => ("symplectic pencil", "unit circle"),
-            Kind::Care => ("Hamiltonian matrix", "imaginary axis"),
-        };
         let fallback = RiccatiError::Boundary {
             what,
             boundary,
-            eigenvalue: fmt_complex(z),
+            eigenvalue: format!(
+                "the closed-loop pole {} is not strictly stable",
+                fmt_complex(z)
+            ),
+        };
+        return Err(diagnose(&red, kind, fallback));
+    }
+    // Strictly stable is not enough: a defective eigenvalue on the boundary moves off it
+    // by O(√ε·‖H‖) under roundoff alone, so a closed-loop pole nearer than that cannot be
+    // told from one on the boundary.
+    let tau = boundary_threshold(kind, red.a.as_ref(), red.g.as_ref(), red.q.as_ref());
+    let near: Vec<c64> = poles
+        .iter()
+        .copied()
+        .filter(|&z| boundary_gap(kind, z) < tau)
+        .collect();
+    if let Some(&z) = near.first() {
+        let list: Vec<String> = near.iter().map(|&v| fmt_complex(v)).collect();
+        let fallback = RiccatiError::Boundary {
+            what,
+            boundary,
+            eigenvalue: format!(
+                "the closed-loop poles {} are {:.2e} from it, inside the roundoff threshold {:.2e} (√ε times the norm of the {what}), where a double eigenvalue on the {boundary} lands",
+                list.join(", "),
+                boundary_gap(kind, z),
+                tau
+            ),
         };
         return Err(diagnose(&red, kind, fallback));
     }
@@ -539,6 +602,42 @@ fn finish(
         poles,
         report,
     })
+}
+
+/// How far a closed-loop pole is inside the stability region: −Re λ (CARE) or 1 − |z|
+/// (DARE).
+fn boundary_gap(kind: Kind, z: c64) -> f64 {
+    match kind {
+        Kind::Care => -z.re,
+        Kind::Dare => 1.0 - z.norm(),
+    }
+}
+
+/// The distance to the boundary below which a closed-loop pole counts as on it: √ε times
+/// the scale max(‖A‖₁, ‖A‖∞) + √(‖G‖₁‖Q‖₁) of the Hamiltonian H = [[A, −G], [−Q, −Aᵀ]]
+/// (CARE) or of the symplectic pencil L = [[A, 0], [−Q, I]], M = [[I, G], [0, Aᵀ]] (DARE,
+/// at least 1): its norm once X is scaled so that G and Q weigh alike. A defective eigenvalue on the boundary (a Jordan
+/// block of H, the case of a double eigenvalue there) splits under a perturbation of
+/// size ε‖H‖ into eigenvalues about √(ε‖H‖·‖H‖) apart, which is this scale; a simple
+/// eigenvalue moves by ε‖H‖ times its condition only.
+fn boundary_threshold(kind: Kind, a: MatRef<f64>, g: MatRef<f64>, q: MatRef<f64>) -> f64 {
+    threshold_from_norms(
+        kind,
+        linalg::norm1(a).max(linalg::norm1(a.transpose())),
+        linalg::norm1(g),
+        linalg::norm1(q),
+    )
+}
+
+/// [`boundary_threshold`] from max(‖A‖₁, ‖A‖∞), ‖G‖₁ and ‖Q‖₁.
+fn threshold_from_norms(kind: Kind, na: f64, ng: f64, nq: f64) -> f64 {
+    // G and Q enter as √(‖G‖‖Q‖): scaling X by ρ (Q → Q/ρ, G → ρG, a similarity of H)
+    // moves no eigenvalue, so neither may the threshold.
+    let scale = match kind {
+        Kind::Care => na + (ng * nq).sqrt(),
+        Kind::Dare => (na + (ng * nq).sqrt()).max(1.0),
+    };
+    f64::EPSILON.sqrt() * scale
 }
 
 /// One Newton correction: DARE, A_cᵀ Δ A_c − Eᵀ Δ E + F(X) = 0; CARE,
@@ -626,10 +725,24 @@ fn dare_general(p: &Problem, o: &Options) -> Result<Solution> {
             finish(&p, red, Kind::Dare, Method::Schur, x, 0)
         }
         Method::Robust => {
-            let red = reduce(&p, warnings)?;
+            let mut red = reduce(&p, warnings)?;
             let (xt, it) = match sda::sda_dare(&red.a, &red.g, &red.q) {
                 Ok(v) => v,
-                Err(e) => return Err(diagnose(&red, Kind::Dare, e)),
+                // Doubling can break down (I + G H singular) where the pencil's ordered
+                // Schur form does not, an indefinite Q for one: then Laub's X, refined
+                // by Newton below like the doubling's.
+                Err(e) => match laub::dare_schur(&red.a, &red.g, &red.q) {
+                    Ok(x) => {
+                        red.warnings.push(format!(
+                            "{e}; solved by the ordered Schur form of the symplectic pencil instead"
+                        ));
+                        (x, 0)
+                    }
+                    Err(b @ RiccatiError::Boundary { .. }) => {
+                        return Err(diagnose(&red, Kind::Dare, b));
+                    }
+                    Err(_) => return Err(diagnose(&red, Kind::Dare, e)),
+                },
             };
             // X̃ = Eᵀ X E.
             let x = match &red.e_inv {

@@ -174,9 +174,17 @@ fn dare_in<const C: usize>(
     let ac = a.axpy(-1.0, &b.mul(&cur.k));
     let mut ev = [c64::new(0.0, 0.0); C];
     let count = eigenvalues(&ac, &mut ev)?;
+    // Near the unit circle (the general path's threshold) the general path decides, and
+    // refuses with the reason.
+    let tau = super::threshold_from_norms(
+        super::Kind::Dare,
+        a.norm1().max(a.t().norm1()),
+        g.norm1(),
+        q.norm1(),
+    );
     if ev[..count]
         .iter()
-        .any(|z| z.norm().is_nan() || z.norm() >= 1.0)
+        .any(|z| z.norm().is_nan() || 1.0 - z.norm() < tau)
     {
         return None;
     }

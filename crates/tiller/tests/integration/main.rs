@@ -15,6 +15,7 @@ mod nonlinear;
 mod pid;
 mod profiles;
 mod properties;
+mod riccati_boundary;
 mod riccati_hard;
 mod sim_cases;
 mod sim_fixed;
