@@ -1,9 +1,19 @@
 //! # tiller-hil
 //!
 //! Hardware in the loop: byte links to a device, the lockstep HIL host, the device
-//! emulator and the real-time DAQ loop. This first slice defines the byte-link
-//! abstraction and an in-memory link that tests (and the emulator) use in place of a
-//! serial port.
+//! emulator and (next) serial ports and the real-time DAQ loop. Built so far: the
+//! byte-link abstraction, an in-memory link and a connected in-process pair
+//! ([`duplex`]), the lockstep host ([`HilHost`], a `Controller` that tiller's simulator
+//! runs, so a lossless HIL run is the simulation bit for bit) and the device emulator
+//! ([`Device`]), both on tiller-core's frame codec (docs/protocol.md).
+
+mod channel;
+mod device;
+mod host;
+
+pub use channel::{ChannelLink, duplex};
+pub use device::{Device, DeviceExit};
+pub use host::{HilError, HilHost, HilOptions, HilStats, MAX_FRAME, StopReason};
 
 use std::collections::VecDeque;
 use std::time::Duration;

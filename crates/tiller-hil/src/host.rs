@@ -1,0 +1,408 @@
+//! The lockstep HIL host: the device's controller seen as a [`Controller`], so that
+//! tiller's own simulator runs the loop. Each sample it sends MEASURE(k, y, r), waits for
+//! CONTROL(k, u) and only then lets the plant advance (the USV thesis's event-driven
+//! synchronisation). With a lossless link and the same number format the run is the
+//! simulation's bit for bit; a link fault stops it at that sample (the control comes back
+//! NaN, which the simulator treats as the end of the run) with [`HilHost::stop_reason`].
+//!
+//! Session rules (docs/protocol.md): the host speaks first with HELLO until answered,
+//! adopts the device's number format and checks its sizes and sample time; a retry
+//! resends the identical MEASURE (same k and values), and replies to other samples are
+//! dropped.
+
+use crate::{Link, LinkError};
+use std::time::{Duration, Instant};
+use thiserror::Error;
+use tiller_core::Controller;
+use tiller_core::frame::{
+    Decoder, Format, FrameError, Hello, MsgType, encode_frame, max_frame_len, measure_payload,
+    read_error, read_reals,
+};
+
+/// The largest frame the host decodes (a MEASURE of about 500 f64 values).
+pub const MAX_FRAME: usize = 4096;
+
+/// Timeouts and retries of a session.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HilOptions {
+    /// How long to wait for each CONTROL (`--timeout-ms`, default 100 ms).
+    pub timeout: Duration,
+    /// Resends of a MEASURE before the run stops (`--retries`, default 3).
+    pub retries: u32,
+    /// How long to keep sending HELLO (`--connect-timeout`, default 5 s).
+    pub connect_timeout: Duration,
+    /// The interval between HELLOs (100 ms).
+    pub hello_every: Duration,
+}
+
+impl Default for HilOptions {
+    fn default() -> Self {
+        HilOptions {
+            timeout: Duration::from_millis(100),
+            retries: 3,
+            connect_timeout: Duration::from_secs(5),
+            hello_every: Duration::from_millis(100),
+        }
+    }
+}
+
+/// Why a session could not start.
+#[derive(Debug, Error)]
+pub enum HilError {
+    /// The link failed.
+    #[error(transparent)]
+    Link(#[from] LinkError),
+    /// No HELLO answer came.
+    #[error("the device did not answer HELLO within {0:?}")]
+    NoHello(Duration),
+    /// The device's sizes are not the experiment's.
+    #[error(
+        "dimensions differ: device ny={dny} nr={dnr} nu={dnu}, experiment ny={ny} nr={nr} nu={nu}"
+    )]
+    Dimensions {
+        /// Device measurements.
+        dny: u16,
+        /// Device references.
+        dnr: u16,
+        /// Device controls.
+        dnu: u16,
+        /// Experiment measurements.
+        ny: usize,
+        /// Experiment references.
+        nr: usize,
+        /// Experiment controls.
+        nu: usize,
+    },
+    /// The device's sample time is not the experiment's.
+    #[error("sample times differ: device ts={device} s, experiment ts={experiment} s")]
+    SampleTime {
+        /// The device's.
+        device: f64,
+        /// The experiment's.
+        experiment: f64,
+    },
+    /// The device answered with an ERROR frame.
+    #[error("the device reports error {code}: {message}")]
+    Device {
+        /// Its code.
+        code: u8,
+        /// Its message.
+        message: String,
+    },
+    /// The frames would not fit the codec's buffer.
+    #[error("a MEASURE of {0} values does not fit a {MAX_FRAME}-byte frame")]
+    TooLarge(usize),
+}
+
+/// Why a run stopped before its end (`stop_reason` in the reports).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StopReason {
+    /// The link closed (EOF, hang-up): `device_closed`.
+    DeviceClosed,
+    /// No CONTROL after every retry: `timeout`.
+    Timeout,
+    /// A CONTROL held NaN or Inf: `nan_control`.
+    NanControl,
+}
+
+impl StopReason {
+    /// The name the reports use.
+    pub fn name(self) -> &'static str {
+        match self {
+            StopReason::DeviceClosed => "device_closed",
+            StopReason::Timeout => "timeout",
+            StopReason::NanControl => "nan_control",
+        }
+    }
+}
+
+/// What a session has counted.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct HilStats {
+    /// Frames that failed the codec's checks (CRC, COBS, version, length).
+    pub frames_rejected: u32,
+    /// MEASUREs resent after a timeout.
+    pub retries: u32,
+    /// Replies for other samples (a late answer to a retried MEASURE), dropped.
+    pub duplicates: u32,
+    /// CONTROLs of the wrong length for the session, dropped.
+    pub bad_payloads: u32,
+    /// Round trip of each sample, MEASURE sent to CONTROL decoded, µs.
+    pub rtt_us: Vec<f64>,
+}
+
+impl HilStats {
+    /// (min, median, p99, max) of the round trips, µs; `None` before the first sample.
+    pub fn rtt_summary(&self) -> Option<[f64; 4]> {
+        if self.rtt_us.is_empty() {
+            return None;
+        }
+        let mut v = self.rtt_us.clone();
+        v.sort_by(f64::total_cmp);
+        let at = |q: f64| v[((v.len() - 1) as f64 * q).round() as usize];
+        Some([v[0], at(0.5), at(0.99), v[v.len() - 1]])
+    }
+}
+
+/// The host end of a lockstep session over `L` (see the module docs).
+#[derive(Debug)]
+pub struct HilHost<L: Link> {
+    link: L,
+    hello: Hello,
+    opts: HilOptions,
+    frames: FrameReader,
+    seq: u16,
+    k: u32,
+    stats: HilStats,
+    fault: Option<StopReason>,
+    /// (ny, nr, nu).
+    dims: (usize, usize, usize),
+    payload: Vec<u8>,
+    wire: Vec<u8>,
+}
+
+impl<L: Link> HilHost<L> {
+    /// Opens a session: HELLO every `hello_every` until the device answers (or
+    /// `connect_timeout`), then checks its sizes (ny measurements, nr references, nu
+    /// controls) and sample time `ts` against the experiment's, and adopts its format.
+    pub fn connect(
+        mut link: L,
+        (ny, nr, nu): (usize, usize, usize),
+        ts: f64,
+        opts: HilOptions,
+    ) -> Result<Self, HilError> {
+        let values = (ny + nr).max(nu);
+        if max_frame_len(4 + 8 * values) > MAX_FRAME {
+            return Err(HilError::TooLarge(values));
+        }
+        let mut frames = FrameReader::new();
+        let mut wire = vec![0u8; MAX_FRAME];
+        let start = Instant::now();
+        let mut seq = 0u16;
+        let hello = 'outer: loop {
+            if start.elapsed() >= opts.connect_timeout {
+                return Err(HilError::NoHello(opts.connect_timeout));
+            }
+            let n = encode_frame(MsgType::Hello, seq, &[], &mut wire).map_err(frame_bug)?;
+            seq = seq.wrapping_add(1);
+            link.send(&wire[..n])?;
+            let deadline = Instant::now() + opts.hello_every;
+            while let Some((ty, p)) = frames.next(&mut link, deadline)? {
+                match ty {
+                    MsgType::Hello => {
+                        break 'outer Hello::read(&p).map_err(|_| HilError::Device {
+                            code: 0,
+                            message: format!("a HELLO answer of {} bytes, not 15", p.len()),
+                        })?;
+                    }
+                    MsgType::Error => {
+                        let (code, message) = read_error(&p).unwrap_or((0, "(unreadable)"));
+                        return Err(HilError::Device {
+                            code,
+                            message: message.to_string(),
+                        });
+                    }
+                    _ => {}
+                }
+            }
+        };
+        if (
+            usize::from(hello.ny),
+            usize::from(hello.nr),
+            usize::from(hello.nu),
+        ) != (ny, nr, nu)
+        {
+            return Err(HilError::Dimensions {
+                dny: hello.ny,
+                dnr: hello.nr,
+                dnu: hello.nu,
+                ny,
+                nr,
+                nu,
+            });
+        }
+        if (hello.ts - ts).abs() > 1e-9 * ts.abs().max(hello.ts.abs()) {
+            return Err(HilError::SampleTime {
+                device: hello.ts,
+                experiment: ts,
+            });
+        }
+        let stats = HilStats {
+            frames_rejected: frames.rejected(),
+            ..HilStats::default()
+        };
+        Ok(HilHost {
+            link,
+            hello,
+            opts,
+            frames,
+            seq,
+            k: 0,
+            stats,
+            fault: None,
+            dims: (ny, nr, nu),
+            payload: vec![0u8; 4 + 8 * values],
+            wire,
+        })
+    }
+
+    /// The device's number format.
+    pub fn format(&self) -> Format {
+        self.hello.format
+    }
+
+    /// Why the run stopped early, if it did.
+    pub fn stop_reason(&self) -> Option<StopReason> {
+        self.fault
+    }
+
+    /// What the session has counted.
+    pub fn stats(&self) -> &HilStats {
+        &self.stats
+    }
+
+    /// Ends the session, handing the link back.
+    pub fn into_link(self) -> L {
+        self.link
+    }
+
+    /// One round trip for sample k; `Err` names the fault.
+    fn exchange(&mut self, y: &[f64], r: &[f64], u: &mut [f64]) -> Result<(), StopReason> {
+        let fmt = self.hello.format;
+        let n = measure_payload(fmt, self.k, y, r, &mut self.payload).expect("sized at connect");
+        let sent = Instant::now();
+        for attempt in 0..=self.opts.retries {
+            if attempt > 0 {
+                self.stats.retries += 1;
+            }
+            let len = encode_frame(
+                MsgType::Measure,
+                self.seq,
+                &self.payload[..n],
+                &mut self.wire,
+            )
+            .expect("sized at connect");
+            self.seq = self.seq.wrapping_add(1);
+            self.link.send(&self.wire[..len]).map_err(closed)?;
+            let deadline = Instant::now() + self.opts.timeout;
+            loop {
+                let got = self.frames.next(&mut self.link, deadline).map_err(closed);
+                self.stats.frames_rejected = self.frames.rejected();
+                match got? {
+                    None => break,
+                    Some((MsgType::Control, p)) => match read_reals(fmt, &p, u) {
+                        Ok(k) if k == self.k => {
+                            self.stats.rtt_us.push(sent.elapsed().as_secs_f64() * 1e6);
+                            if u.iter().any(|v| !v.is_finite()) {
+                                return Err(StopReason::NanControl);
+                            }
+                            return Ok(());
+                        }
+                        Ok(_) => self.stats.duplicates += 1,
+                        Err(_) => self.stats.bad_payloads += 1,
+                    },
+                    Some(_) => {}
+                }
+            }
+        }
+        Err(StopReason::Timeout)
+    }
+}
+
+fn closed(e: LinkError) -> StopReason {
+    match e {
+        LinkError::Timeout(_) => StopReason::Timeout,
+        _ => StopReason::DeviceClosed,
+    }
+}
+
+fn frame_bug(e: FrameError) -> HilError {
+    HilError::Device {
+        code: 0,
+        message: format!("internal: a frame could not be encoded ({e:?})"),
+    }
+}
+
+/// Frames from a link: bytes are taken one at a time from what has arrived, so a read
+/// that brings the end of one frame and the start of the next loses neither.
+#[derive(Debug)]
+pub(crate) struct FrameReader {
+    dec: Box<Decoder<MAX_FRAME>>,
+    inbox: std::collections::VecDeque<u8>,
+}
+
+impl FrameReader {
+    pub(crate) fn new() -> Self {
+        FrameReader {
+            dec: Box::new(Decoder::new()),
+            inbox: std::collections::VecDeque::new(),
+        }
+    }
+
+    /// Frames rejected so far.
+    pub(crate) fn rejected(&self) -> u32 {
+        self.dec.stats().rejected
+    }
+
+    /// The next whole frame, or `Ok(None)` once `deadline` passes; rejected frames are
+    /// counted and skipped.
+    pub(crate) fn next<L: Link>(
+        &mut self,
+        link: &mut L,
+        deadline: Instant,
+    ) -> Result<Option<(MsgType, Vec<u8>)>, LinkError> {
+        let mut buf = [0u8; 256];
+        loop {
+            while let Some(b) = self.inbox.pop_front() {
+                if let Some(Ok(f)) = self.dec.push(b) {
+                    return Ok(Some((f.ty, f.payload.to_vec())));
+                }
+            }
+            let now = Instant::now();
+            if now >= deadline {
+                return Ok(None);
+            }
+            match link.recv(&mut buf, deadline - now) {
+                Ok(n) => self.inbox.extend(&buf[..n]),
+                Err(LinkError::Timeout(_)) => return Ok(None),
+                Err(e) => return Err(e),
+            }
+        }
+    }
+}
+
+impl<L: Link> Controller<f64> for HilHost<L> {
+    fn n_measurements(&self) -> usize {
+        self.dims.0
+    }
+    fn n_references(&self) -> usize {
+        self.dims.1
+    }
+    fn n_controls(&self) -> usize {
+        self.dims.2
+    }
+
+    /// One sample over the link; after a fault every control is NaN, which ends the
+    /// simulator's run at this sample.
+    fn step(&mut self, y: &[f64], r: &[f64], u: &mut [f64]) {
+        if self.fault.is_none() {
+            match self.exchange(y, r, u) {
+                Ok(()) => {
+                    self.k = self.k.wrapping_add(1);
+                    return;
+                }
+                Err(reason) => self.fault = Some(reason),
+            }
+        }
+        u.iter_mut().for_each(|v| *v = f64::NAN);
+    }
+
+    /// Sends RESET (best effort) and starts again from sample 0.
+    fn reset(&mut self) {
+        if let Ok(n) = encode_frame(MsgType::Reset, self.seq, &[], &mut self.wire) {
+            self.seq = self.seq.wrapping_add(1);
+            let _ = self.link.send(&self.wire[..n]);
+        }
+        self.k = 0;
+    }
+}

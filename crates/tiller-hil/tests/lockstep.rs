@@ -1,0 +1,234 @@
+//! Lockstep HIL against the simulation: the helicopter LQG and the USV DLQT-I run through
+//! the device emulator on another thread, over an in-process link, equal `simulate` bit for
+//! bit; a lossy link recovers by retries and still equals it; a vanished device stops the
+//! run at that sample; a device of other sizes is refused at HELLO.
+
+use std::thread;
+use std::time::Duration;
+use tiller::design::{dlqt_i, lqg_velocity};
+use tiller::linalg::diag;
+use tiller::lti::StateSpace;
+use tiller::plants::{Fossen3Dof, helicopter};
+use tiller::sim::{Feedback, Limits, Noise, Profile, Scenario, Trace, simulate};
+use tiller_core::frame::Format;
+use tiller_hil::{
+    ChannelLink, Device, DeviceExit, HilError, HilHost, HilOptions, Link, LinkError, StopReason,
+    duplex,
+};
+
+fn heli() -> (StateSpace, tiller::design::LqgDesign, Scenario) {
+    let h = helicopter();
+    let q = diag(&[1.0, 1.0, 500.0, 500.0, 500.0, 500.0]);
+    let r = diag(&[1.0, 1.0]);
+    let d = lqg_velocity(&h.model, q.as_ref(), r.as_ref(), None, r.as_ref()).unwrap();
+    let sc = Scenario {
+        feedback: Feedback::Output,
+        x0: vec![0.1, -0.2, 0.0, 0.0],
+        refs: Profile::steps(vec![(0.0, vec![1.5, 0.4]), (75.0, vec![1.3, 0.5])], 2).unwrap(),
+        n_steps: 600,
+        noise: Some(Noise::new(h.gamma.clone(), &diag(&h.w_var), &diag(&h.v_var), 5).unwrap()),
+        limits: Limits {
+            min: Some(vec![0.0, 0.0]),
+            max: Some(vec![0.55, 5.0]),
+            rate: None,
+        },
+        disturbances: Profile::steps(vec![(10.0, vec![0.05, -0.05])], 2).unwrap(),
+    };
+    (h.model, d, sc)
+}
+
+fn fast() -> HilOptions {
+    HilOptions {
+        timeout: Duration::from_millis(200),
+        ..HilOptions::default()
+    }
+}
+
+fn trace(sys: &StateSpace, sc: &Scenario, nr: usize) -> Trace {
+    Trace::with_capacity((sys.n(), sys.m(), sys.p(), nr), sc.n_steps)
+}
+
+/// The bits of a trace's signals.
+fn bits(t: &Trace) -> Vec<u64> {
+    [&t.y, &t.u, &t.x, &t.r]
+        .iter()
+        .flat_map(|v| v.iter().map(|x| x.to_bits()))
+        .collect()
+}
+
+#[test]
+fn helicopter_lqg_in_lockstep_is_the_simulation_bit_for_bit() {
+    let (sys, d, sc) = heli();
+    let mut want = trace(&sys, &sc, 2);
+    simulate(&sys, &mut d.runtime(), &sc, &mut want).unwrap();
+    let (host_end, mut dev_end) = duplex();
+    let rt = d.runtime();
+    let device = thread::spawn(move || {
+        let mut dev = Device::new(rt, Format::F64, 0.05);
+        let exit = dev.serve(&mut dev_end, Duration::from_secs(10)).unwrap();
+        (exit, dev.steps())
+    });
+    let mut host = HilHost::connect(host_end, (2, 2, 2), 0.05, fast()).unwrap();
+    let mut got = trace(&sys, &sc, 2);
+    let out = simulate(&sys, &mut host, &sc, &mut got).unwrap();
+    assert_eq!(out.diverged_at, None);
+    assert_eq!(host.stop_reason(), None);
+    assert_eq!(got.len(), sc.n_steps);
+    assert!(
+        bits(&got) == bits(&want),
+        "the HIL run differs from the simulation"
+    );
+    let rtt = host.stats().rtt_summary().unwrap();
+    assert!(rtt[0] > 0.0 && rtt[3] >= rtt[1]);
+    drop(host);
+    let (exit, steps) = device.join().unwrap();
+    assert_eq!(exit, DeviceExit::Closed);
+    assert_eq!(steps, sc.n_steps as u64);
+}
+
+/// Drops every `every`-th frame the host sends (a lost MEASURE), after the first `skip`.
+struct Lossy {
+    inner: ChannelLink,
+    every: usize,
+    skip: usize,
+    sent: usize,
+    dropped: usize,
+}
+
+impl Link for Lossy {
+    fn send(&mut self, bytes: &[u8]) -> Result<(), LinkError> {
+        self.sent += 1;
+        if self.sent > self.skip && self.sent.is_multiple_of(self.every) {
+            self.dropped += 1;
+            return Ok(());
+        }
+        self.inner.send(bytes)
+    }
+    fn recv(&mut self, buf: &mut [u8], timeout: Duration) -> Result<usize, LinkError> {
+        self.inner.recv(buf, timeout)
+    }
+}
+
+#[test]
+fn usv_dlqt_i_over_a_lossy_link_recovers_and_still_equals_the_simulation() {
+    let sys = Fossen3Dof::cybership1(0.0).linear_model().unwrap();
+    let sys = tiller::discretize::c2d(&sys, 0.1, tiller::discretize::Method::Zoh).unwrap();
+    let q = diag(&[1.0, 1.0, 1.0]);
+    let d = dlqt_i(&sys, q.as_ref(), q.as_ref()).unwrap();
+    let sc = Scenario::new(300)
+        .feedback(Feedback::State)
+        .refs(Profile::steps(vec![(0.0, vec![1.0, 0.5, 0.2])], 3).unwrap());
+    let mut want = trace(&sys, &sc, 3);
+    simulate(&sys, &mut d.runtime(), &sc, &mut want).unwrap();
+    let (host_end, mut dev_end) = duplex();
+    let rt = d.runtime();
+    let device = thread::spawn(move || {
+        let mut dev = Device::new(rt, Format::F64, 0.1);
+        dev.serve(&mut dev_end, Duration::from_secs(10)).unwrap();
+        dev.steps()
+    });
+    let lossy = Lossy {
+        inner: host_end,
+        every: 17,
+        skip: 1,
+        sent: 0,
+        dropped: 0,
+    };
+    let opts = HilOptions {
+        timeout: Duration::from_millis(20),
+        ..HilOptions::default()
+    };
+    let mut host = HilHost::connect(lossy, (3, 3, 3), 0.1, opts).unwrap();
+    let mut got = trace(&sys, &sc, 3);
+    simulate(&sys, &mut host, &sc, &mut got).unwrap();
+    assert_eq!(host.stop_reason(), None);
+    assert!(
+        bits(&got) == bits(&want),
+        "a recovered fault changed the run"
+    );
+    let retries = host.stats().retries;
+    let link = host.into_link();
+    assert!(
+        link.dropped > 10 && retries as usize == link.dropped,
+        "{} dropped, {retries} retries",
+        link.dropped
+    );
+    drop(link);
+    // Every sample stepped the controller once: retries are answered from the cache.
+    assert_eq!(device.join().unwrap(), 300);
+}
+
+#[test]
+fn a_vanished_device_stops_the_run_at_that_sample() {
+    let (sys, d, sc) = heli();
+    let mut want = trace(&sys, &sc, 2);
+    simulate(&sys, &mut d.runtime(), &sc, &mut want).unwrap();
+    let (host_end, dev_end) = duplex();
+    let rt = d.runtime();
+    // The device answers HELLO and 100 MEASUREs, then its port closes.
+    let device = thread::spawn(move || {
+        let mut link = Budget {
+            inner: dev_end,
+            left: 101,
+        };
+        let mut dev = Device::new(rt, Format::F64, 0.05);
+        let _ = dev.serve(&mut link, Duration::from_secs(10));
+    });
+    let mut host = HilHost::connect(host_end, (2, 2, 2), 0.05, fast()).unwrap();
+    let mut got = trace(&sys, &sc, 2);
+    let out = simulate(&sys, &mut host, &sc, &mut got).unwrap();
+    device.join().unwrap();
+    assert_eq!(out.diverged_at, Some(100));
+    assert_eq!(host.stop_reason(), Some(StopReason::DeviceClosed));
+    assert_eq!(got.len(), 100);
+    // What was logged is the simulation's first 100 samples.
+    assert_eq!(&got.u[..], &want.u[..200]);
+}
+
+/// Sends `left` frames, then fails as a closed port.
+struct Budget {
+    inner: ChannelLink,
+    left: usize,
+}
+
+impl Link for Budget {
+    fn send(&mut self, bytes: &[u8]) -> Result<(), LinkError> {
+        if self.left == 0 {
+            return Err(LinkError::Closed("port closed".into()));
+        }
+        self.left -= 1;
+        self.inner.send(bytes)
+    }
+    fn recv(&mut self, buf: &mut [u8], timeout: Duration) -> Result<usize, LinkError> {
+        if self.left == 0 {
+            return Err(LinkError::Closed("port closed".into()));
+        }
+        self.inner.recv(buf, timeout)
+    }
+}
+
+#[test]
+fn a_device_of_other_sizes_or_silence_is_refused_at_hello() {
+    let (_, d, _) = heli();
+    let (host_end, mut dev_end) = duplex();
+    let rt = d.runtime();
+    let device = thread::spawn(move || {
+        let mut dev = Device::new(rt, Format::F64, 0.05);
+        let _ = dev.serve(&mut dev_end, Duration::from_secs(5));
+    });
+    let e = HilHost::connect(host_end, (3, 3, 3), 0.05, fast()).unwrap_err();
+    assert!(matches!(e, HilError::Dimensions { .. }));
+    assert_eq!(
+        e.to_string(),
+        "dimensions differ: device ny=2 nr=2 nu=2, experiment ny=3 nr=3 nu=3"
+    );
+    device.join().unwrap();
+    // Nobody answers: refused after the connect timeout.
+    let (host_end, _silent) = duplex();
+    let opts = HilOptions {
+        connect_timeout: Duration::from_millis(300),
+        ..HilOptions::default()
+    };
+    let e = HilHost::connect(host_end, (2, 2, 2), 0.05, opts).unwrap_err();
+    assert!(e.to_string().contains("did not answer HELLO"), "{e}");
+}
