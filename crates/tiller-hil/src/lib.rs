@@ -10,10 +10,12 @@
 mod channel;
 mod device;
 mod host;
+mod serial;
 
 pub use channel::{ChannelLink, duplex};
 pub use device::{Device, DeviceExit};
 pub use host::{HilError, HilHost, HilOptions, HilStats, MAX_FRAME, StopReason};
+pub use serial::SerialLink;
 
 use std::collections::VecDeque;
 use std::time::Duration;
@@ -28,6 +30,12 @@ pub enum LinkError {
     /// The device or port vanished.
     #[error("the link is closed: {0}")]
     Closed(String),
+    /// No port at that path.
+    #[error("{0}: no such port")]
+    NoPort(String),
+    /// Another program holds the port.
+    #[error("{0}: port busy")]
+    Busy(String),
     /// An I/O error from the operating system.
     #[error("I/O error on the link: {0}")]
     Io(#[from] std::io::Error),
