@@ -546,3 +546,80 @@ pub fn bench_frame_roundtrip(budget_s: f64) -> FrameRow {
         },
     }
 }
+
+/// One row of a tiller-core step benchmark.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepRow {
+    /// The runtime's states (augmented states for the LQG).
+    pub states: usize,
+    /// Its controls.
+    pub controls: usize,
+    /// One step (the timing of a batch of 10 000, divided).
+    pub timing: Timing,
+}
+
+/// Times `steps` calls of `ctrl.step` on measurements and references that change every
+/// sample (so nothing is hoisted), per call.
+fn time_steps<C: tiller_core::Controller<f64>>(ctrl: &mut C, budget_s: f64) -> Timing {
+    const BATCH: usize = 10_000;
+    let (ny, nr, nu) = (
+        ctrl.n_measurements(),
+        ctrl.n_references(),
+        ctrl.n_controls(),
+    );
+    let mut y = vec![0.0; ny];
+    let r: Vec<f64> = (0..nr).map(|i| 0.5 + i as f64).collect();
+    let mut u = vec![0.0; nu];
+    let t = time(
+        || {
+            for k in 0..BATCH {
+                // A bounded, varying measurement: the loop's output stays finite.
+                let s = (k % 64) as f64 * 0.01;
+                for (i, v) in y.iter_mut().enumerate() {
+                    *v = s + i as f64 * 0.001;
+                }
+                ctrl.step(std::hint::black_box(&y), std::hint::black_box(&r), &mut u);
+                std::hint::black_box(&u);
+            }
+        },
+        budget_s,
+        10_000,
+    );
+    let per = |x: f64| x / BATCH as f64;
+    Timing {
+        median_s: per(t.median_s),
+        min_s: per(t.min_s),
+        reps: t.reps,
+    }
+}
+
+/// `core_lqg_step`: one step of the tiller-core velocity-form LQG (the run-time-sized
+/// `Lqg`, as the host and the device emulator run it) of [`closed_loop_design`]'s plant,
+/// n = 6 (8 augmented states), m = p = 2.
+pub fn bench_core_lqg_step(budget_s: f64) -> StepRow {
+    let (_, d, _) = closed_loop_design(1);
+    let mut rt = d.runtime();
+    StepRow {
+        states: d.aa.nrows(),
+        controls: d.ba.ncols(),
+        timing: time_steps(&mut rt, budget_s),
+    }
+}
+
+/// `core_dlqti_step`: one step of the tiller-core DLQT-I of CyberShip I (x_g = 0, ZOH at
+/// 0.1 s, Q = R = I), n = 3, m = p = 3.
+pub fn bench_core_dlqti_step(budget_s: f64) -> StepRow {
+    let sys = crate::plants::Fossen3Dof::cybership1(0.0)
+        .linear_model()
+        .expect("the vessel's model");
+    let sys = crate::discretize::c2d(&sys, 0.1, crate::discretize::Method::Zoh)
+        .expect("the vessel discretises");
+    let i3 = faer::Mat::<f64>::identity(3, 3);
+    let d = crate::design::dlqt_i(&sys, i3.as_ref(), i3.as_ref()).expect("the case designs");
+    let mut rt = d.runtime();
+    StepRow {
+        states: 3,
+        controls: 3,
+        timing: time_steps(&mut rt, budget_s),
+    }
+}

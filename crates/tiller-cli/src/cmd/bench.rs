@@ -16,6 +16,8 @@ pub const WORKLOADS: &[&str] = &[
     "rls",
     "pid_grid",
     "frame_roundtrip",
+    "core_lqg_step",
+    "core_dlqti_step",
 ];
 
 /// Runs every workload, or only `only`.
@@ -151,7 +153,7 @@ pub fn run(only: Option<&str>, budget: f64) -> Result<Output, CliError> {
     // One-row workloads: (name, title, two count columns and their values, timing), and
     // the unit of the table (the JSON is in seconds).
     type OneRow = fn(f64) -> ([(&'static str, usize); 2], tiller::bench::Timing);
-    let one_rows: [(&str, &str, OneRow, (&str, f64)); 4] = [
+    let one_rows: [(&str, &str, OneRow, (&str, f64)); 6] = [
         (
             "arx",
             "arx (batch least squares by QR, ARX(4, 4, 1), 8 parameters) on 1e6 samples of a 4th-order ARX system",
@@ -190,6 +192,24 @@ pub fn run(only: Option<&str>, budget: f64) -> Result<Output, CliError> {
                 )
             },
             ("us", 1e6),
+        ),
+        (
+            "core_lqg_step",
+            "core_lqg_step (one step of the tiller-core velocity-form LQG, plant n = 6, m = p = 2)",
+            |b| {
+                let r = tiller::bench::bench_core_lqg_step(b);
+                ([("states", r.states), ("controls", r.controls)], r.timing)
+            },
+            ("ns", 1e9),
+        ),
+        (
+            "core_dlqti_step",
+            "core_dlqti_step (one step of the tiller-core DLQT-I of CyberShip I, n = 3, m = p = 3)",
+            |b| {
+                let r = tiller::bench::bench_core_dlqti_step(b);
+                ([("states", r.states), ("controls", r.controls)], r.timing)
+            },
+            ("ns", 1e9),
         ),
     ];
     for (name, what, f, (unit, scale)) in one_rows {
