@@ -9,11 +9,13 @@
 
 mod channel;
 mod device;
+mod faults;
 mod host;
 mod serial;
 
 pub use channel::{ChannelLink, duplex};
 pub use device::{Device, DeviceExit};
+pub use faults::{FaultCounts, Faults, FaultyLink};
 pub use host::{HilError, HilHost, HilOptions, HilStats, MAX_FRAME, StopReason};
 pub use serial::SerialLink;
 

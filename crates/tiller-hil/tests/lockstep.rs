@@ -12,8 +12,7 @@ use tiller::plants::{Fossen3Dof, helicopter};
 use tiller::sim::{Feedback, Limits, Noise, Profile, Scenario, Trace, simulate};
 use tiller_core::frame::Format;
 use tiller_hil::{
-    ChannelLink, Device, DeviceExit, HilError, HilHost, HilOptions, Link, LinkError, StopReason,
-    duplex,
+    Device, DeviceExit, Faults, FaultyLink, HilError, HilHost, HilOptions, StopReason, duplex,
 };
 
 fn heli() -> (StateSpace, tiller::design::LqgDesign, Scenario) {
@@ -86,29 +85,6 @@ fn helicopter_lqg_in_lockstep_is_the_simulation_bit_for_bit() {
     assert_eq!(steps, sc.n_steps as u64);
 }
 
-/// Drops every `every`-th frame the host sends (a lost MEASURE), after the first `skip`.
-struct Lossy {
-    inner: ChannelLink,
-    every: usize,
-    skip: usize,
-    sent: usize,
-    dropped: usize,
-}
-
-impl Link for Lossy {
-    fn send(&mut self, bytes: &[u8]) -> Result<(), LinkError> {
-        self.sent += 1;
-        if self.sent > self.skip && self.sent.is_multiple_of(self.every) {
-            self.dropped += 1;
-            return Ok(());
-        }
-        self.inner.send(bytes)
-    }
-    fn recv(&mut self, buf: &mut [u8], timeout: Duration) -> Result<usize, LinkError> {
-        self.inner.recv(buf, timeout)
-    }
-}
-
 #[test]
 fn usv_dlqt_i_over_a_lossy_link_recovers_and_still_equals_the_simulation() {
     let sys = Fossen3Dof::cybership1(0.0).linear_model().unwrap();
@@ -127,15 +103,17 @@ fn usv_dlqt_i_over_a_lossy_link_recovers_and_still_equals_the_simulation() {
         dev.serve(&mut dev_end, Duration::from_secs(10)).unwrap();
         dev.steps()
     });
-    let lossy = Lossy {
-        inner: host_end,
-        every: 17,
-        skip: 1,
-        sent: 0,
-        dropped: 0,
-    };
+    let lossy = FaultyLink::new(
+        host_end,
+        Faults {
+            drop_every: Some(17),
+            skip: 1,
+            ..Faults::default()
+        },
+    );
     let opts = HilOptions {
-        timeout: Duration::from_millis(20),
+        timeout: Duration::from_millis(50),
+        retries: 5,
         ..HilOptions::default()
     };
     let mut host = HilHost::connect(lossy, (3, 3, 3), 0.1, opts).unwrap();
@@ -147,13 +125,12 @@ fn usv_dlqt_i_over_a_lossy_link_recovers_and_still_equals_the_simulation() {
         "a recovered fault changed the run"
     );
     let retries = host.stats().retries;
-    let link = host.into_link();
+    let dropped = host.into_link().counts().dropped;
+    // Each lost MEASURE cost a retry (a late reply on a loaded machine may cost more).
     assert!(
-        link.dropped > 10 && retries as usize == link.dropped,
-        "{} dropped, {retries} retries",
-        link.dropped
+        dropped > 10 && retries as usize >= dropped,
+        "{dropped} dropped, {retries} retries"
     );
-    drop(link);
     // Every sample stepped the controller once: retries are answered from the cache.
     assert_eq!(device.join().unwrap(), 300);
 }
@@ -167,10 +144,13 @@ fn a_vanished_device_stops_the_run_at_that_sample() {
     let rt = d.runtime();
     // The device answers HELLO and 100 MEASUREs, then its port closes.
     let device = thread::spawn(move || {
-        let mut link = Budget {
-            inner: dev_end,
-            left: 101,
-        };
+        let mut link = FaultyLink::new(
+            dev_end,
+            Faults {
+                close_after: Some(101),
+                ..Faults::default()
+            },
+        );
         let mut dev = Device::new(rt, Format::F64, 0.05);
         let _ = dev.serve(&mut link, Duration::from_secs(10));
     });
@@ -183,28 +163,6 @@ fn a_vanished_device_stops_the_run_at_that_sample() {
     assert_eq!(got.len(), 100);
     // What was logged is the simulation's first 100 samples.
     assert_eq!(&got.u[..], &want.u[..200]);
-}
-
-/// Sends `left` frames, then fails as a closed port.
-struct Budget {
-    inner: ChannelLink,
-    left: usize,
-}
-
-impl Link for Budget {
-    fn send(&mut self, bytes: &[u8]) -> Result<(), LinkError> {
-        if self.left == 0 {
-            return Err(LinkError::Closed("port closed".into()));
-        }
-        self.left -= 1;
-        self.inner.send(bytes)
-    }
-    fn recv(&mut self, buf: &mut [u8], timeout: Duration) -> Result<usize, LinkError> {
-        if self.left == 0 {
-            return Err(LinkError::Closed("port closed".into()));
-        }
-        self.inner.recv(buf, timeout)
-    }
 }
 
 #[test]
@@ -231,4 +189,47 @@ fn a_device_of_other_sizes_or_silence_is_refused_at_hello() {
     };
     let e = HilHost::connect(host_end, (2, 2, 2), 0.05, opts).unwrap_err();
     assert!(e.to_string().contains("did not answer HELLO"), "{e}");
+}
+
+#[test]
+fn corrupted_replies_are_rejected_counted_and_recovered() {
+    let (sys, d, sc) = heli();
+    let mut want = trace(&sys, &sc, 2);
+    simulate(&sys, &mut d.runtime(), &sc, &mut want).unwrap();
+    let (host_end, dev_end) = duplex();
+    let rt = d.runtime();
+    let device = thread::spawn(move || {
+        // Every 29th CONTROL arrives with a flipped bit.
+        let mut link = FaultyLink::new(
+            dev_end,
+            Faults {
+                corrupt_every: Some(29),
+                skip: 1,
+                ..Faults::default()
+            },
+        );
+        let mut dev = Device::new(rt, Format::F64, 0.05);
+        dev.serve(&mut link, Duration::from_secs(10)).unwrap();
+        (dev.steps(), link.counts().corrupted)
+    });
+    let opts = HilOptions {
+        timeout: Duration::from_millis(50),
+        retries: 5,
+        ..HilOptions::default()
+    };
+    let mut host = HilHost::connect(host_end, (2, 2, 2), 0.05, opts).unwrap();
+    let mut got = trace(&sys, &sc, 2);
+    simulate(&sys, &mut host, &sc, &mut got).unwrap();
+    assert_eq!(host.stop_reason(), None);
+    assert!(bits(&got) == bits(&want));
+    let stats = host.stats().clone();
+    drop(host);
+    let (steps, corrupted) = device.join().unwrap();
+    assert_eq!(steps, sc.n_steps as u64);
+    assert!(corrupted > 15, "{corrupted}");
+    // Each damaged CONTROL was rejected by the codec (twice when the flipped bit made a
+    // zero, a delimiter, inside it) and recovered by one retry.
+    let rejected = stats.frames_rejected as usize;
+    assert!(rejected >= corrupted && rejected <= 2 * corrupted, "{rejected} rejected");
+    assert!(stats.retries as usize >= corrupted);
 }

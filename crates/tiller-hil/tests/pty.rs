@@ -10,7 +10,9 @@ use tiller::linalg::diag;
 use tiller::plants::helicopter;
 use tiller::sim::{Feedback, Profile, Scenario, Trace, simulate};
 use tiller_core::frame::Format;
-use tiller_hil::{Device, HilHost, HilOptions, LinkError, SerialLink, StopReason};
+use tiller_hil::{
+    Device, Faults, FaultyLink, HilHost, HilOptions, LinkError, SerialLink, StopReason,
+};
 
 fn design() -> (tiller::lti::StateSpace, tiller::design::LqgDesign, Scenario) {
     let h = helicopter();
@@ -76,14 +78,16 @@ fn a_missing_port_and_a_hang_up_are_named() {
     let link = SerialLink::open(&path, 115_200).unwrap();
     let rt = d.runtime();
     let device = thread::spawn(move || {
-        let mut link = SerialLink::from_port(master, "pty master");
-        let mut dev = Device::new(rt, Format::F64, 0.05);
         // Serve until 51 frames were answered, then drop the port (the board unplugged).
-        let mut counting = Counted {
-            inner: &mut link,
-            left: 51,
-        };
-        let _ = dev.serve(&mut counting, Duration::from_secs(10));
+        let mut link = FaultyLink::new(
+            SerialLink::from_port(master, "pty master"),
+            Faults {
+                close_after: Some(51),
+                ..Faults::default()
+            },
+        );
+        let mut dev = Device::new(rt, Format::F64, 0.05);
+        let _ = dev.serve(&mut link, Duration::from_secs(10));
     });
     let opts = HilOptions {
         timeout: Duration::from_millis(100),
@@ -100,26 +104,4 @@ fn a_missing_port_and_a_hang_up_are_named() {
     assert!((45..=50).contains(&k), "stopped at {k}");
     assert_eq!(got.len(), k);
     assert_eq!(host.stop_reason(), Some(StopReason::DeviceClosed));
-}
-
-/// Answers `left` frames, then fails as an unplugged board.
-struct Counted<'a> {
-    inner: &'a mut SerialLink,
-    left: usize,
-}
-
-impl tiller_hil::Link for Counted<'_> {
-    fn send(&mut self, bytes: &[u8]) -> Result<(), LinkError> {
-        if self.left == 0 {
-            return Err(LinkError::Closed("unplugged".into()));
-        }
-        self.left -= 1;
-        self.inner.send(bytes)
-    }
-    fn recv(&mut self, buf: &mut [u8], timeout: Duration) -> Result<usize, LinkError> {
-        if self.left == 0 {
-            return Err(LinkError::Closed("unplugged".into()));
-        }
-        self.inner.recv(buf, timeout)
-    }
 }
