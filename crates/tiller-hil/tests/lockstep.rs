@@ -230,6 +230,9 @@ fn corrupted_replies_are_rejected_counted_and_recovered() {
     // Each damaged CONTROL was rejected by the codec (twice when the flipped bit made a
     // zero, a delimiter, inside it) and recovered by one retry.
     let rejected = stats.frames_rejected as usize;
-    assert!(rejected >= corrupted && rejected <= 2 * corrupted, "{rejected} rejected");
+    assert!(
+        rejected >= corrupted && rejected <= 2 * corrupted,
+        "{rejected} rejected"
+    );
     assert!(stats.retries as usize >= corrupted);
 }
