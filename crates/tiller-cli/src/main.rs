@@ -133,6 +133,10 @@ enum Command {
         /// stdout is a terminal).
         #[arg(long)]
         quiet: bool,
+        /// The controller's number format: f64, or f32 as a single-precision device runs
+        /// it (y and r rounded to f32 in, u widened out; plant and log stay f64).
+        #[arg(long = "type", default_value = "f64")]
+        number_type: String,
     },
     /// Run the file's analysis, design and simulation and compare every [expected] key
     /// tiller computes (tolerances in [expected.tolerance]); exit 1 on any miss.
@@ -350,10 +354,12 @@ fn run(cli: &Cli) -> Result<Output, CliError> {
             csv,
             plot,
             quiet,
+            number_type,
         } => {
             use std::io::IsTerminal;
             let progress = !*quiet && std::io::stdout().is_terminal();
-            cmd::simulate::run(file, csv.as_deref(), plot.as_deref(), progress)
+            let precision = cmd::simulate::Precision::parse(number_type)?;
+            cmd::simulate::run(file, csv.as_deref(), plot.as_deref(), progress, precision)
         }
         Command::Check { file } => cmd::check::run(file),
         Command::Tune {

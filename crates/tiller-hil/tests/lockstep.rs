@@ -236,3 +236,43 @@ fn corrupted_replies_are_rejected_counted_and_recovered() {
     );
     assert!(stats.retries as usize >= corrupted);
 }
+
+#[test]
+fn an_f32_device_equals_the_f32_simulation_bit_for_bit() {
+    use tiller::sim::InF32;
+    let (sys, d, sc) = heli();
+    // The simulation with the controller in f32 as the device runs it.
+    let mut want = trace(&sys, &sc, 2);
+    simulate(&sys, &mut InF32::new(d.runtime_in::<f32>()), &sc, &mut want).unwrap();
+    let (host_end, mut dev_end) = duplex();
+    let rt = d.runtime_in::<f32>();
+    let device = thread::spawn(move || {
+        let mut dev = Device::new(rt, Format::F32, 0.05);
+        dev.serve(&mut dev_end, Duration::from_secs(10)).unwrap();
+    });
+    let mut host = HilHost::connect(host_end, (2, 2, 2), 0.05, fast()).unwrap();
+    assert_eq!(host.format(), Format::F32);
+    let mut got = trace(&sys, &sc, 2);
+    simulate(&sys, &mut host, &sc, &mut got).unwrap();
+    assert_eq!(host.stop_reason(), None);
+    // u, y and x: the plant is f64 on both sides, the controller f32 on both.
+    assert!(
+        bits(&got) == bits(&want),
+        "the f32 HIL run differs from the f32 simulation"
+    );
+    // And f32 is not f64: the controls differ from the f64 run's in the last digits.
+    let mut f64run = trace(&sys, &sc, 2);
+    simulate(&sys, &mut d.runtime(), &sc, &mut f64run).unwrap();
+    let diff = got
+        .u
+        .iter()
+        .zip(&f64run.u)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        diff > 0.0 && diff < 1e-3,
+        "f32 vs f64 controls differ by {diff}"
+    );
+    drop(host);
+    device.join().unwrap();
+}

@@ -63,7 +63,15 @@ fn computed(path: &Path, doc: &Doc) -> Result<Map<String, Value>, CliError> {
         }
         let states = d.model.state_names().to_vec();
         if doc.root.contains_key("simulation") {
-            let sim = super::simulate::run_designed(doc, d, None, None, false)?.json;
+            let sim = super::simulate::run_designed(
+                doc,
+                d,
+                None,
+                None,
+                false,
+                super::simulate::Precision::F64,
+            )?
+            .json;
             let idx = &sim["indices"];
             for (want, have) in [
                 ("j_ise", "ise"),

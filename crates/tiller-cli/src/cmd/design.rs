@@ -40,6 +40,8 @@ pub struct Designed {
     /// The control law as a model (inputs [measurement; reference], output u) and
     /// whether it measures the state; none for a Kalman filter alone.
     pub controller: Option<(StateSpace, bool)>,
+    /// The same runtime in f32, as a single-precision device runs it (`--type f32`).
+    pub runtime32: Option<design::Runtime<f32>>,
 }
 
 impl Designed {
@@ -118,7 +120,7 @@ pub fn design_doc(doc: &Doc) -> Result<Designed, CliError> {
         .map_err(|e| CliError::at(&doc.file, "model", e))?;
     let (kind, design) = parse_design(doc, &spec, &sys)?;
     let rerr = |e| CliError::at(&doc.file, "design", e);
-    let (items, reports, runtime, controller) = match design {
+    let (items, reports, runtime, controller, runtime32) = match design {
         DesignSpec::Lq { q, r, s } => lq(&sys, q, r, s).map_err(rerr)?,
         DesignSpec::Kalman { g, qn, rn } => kalman(&sys, g, qn, rn).map_err(rerr)?,
         DesignSpec::Lqg {
@@ -138,6 +140,7 @@ pub fn design_doc(doc: &Doc) -> Result<Designed, CliError> {
         model: sys,
         spec,
         controller,
+        runtime32,
     })
 }
 
@@ -147,6 +150,7 @@ type Parts = (
     Vec<(&'static str, Report)>,
     Option<(design::Runtime, Feedback)>,
     Option<(StateSpace, bool)>,
+    Option<design::Runtime<f32>>,
 );
 
 /// DLQR or LQR (the model's domain decides), with the cross weight S when given.
@@ -166,6 +170,7 @@ fn lq(
         false => design::lqr_with(&prob, &o),
     }?;
     let rt = lq.runtime();
+    let rt32 = lq.runtime_in::<f32>();
     let ctl = lq.controller(sys.domain())?;
     let items = vec![
         Item::Mat("k", "K (u = -K x)", lq.k),
@@ -177,6 +182,7 @@ fn lq(
         vec![("riccati", lq.report)],
         Some((rt.into(), Feedback::State)),
         Some((ctl, true)),
+        Some(rt32.into()),
     ))
 }
 
@@ -210,7 +216,7 @@ fn kalman(
         Item::Mat("z", "Z (a-posteriori error covariance)", k.z),
         Item::Poles("poles", "estimator poles eig(A - LC)", k.poles),
     ];
-    Ok((items, vec![("riccati", k.report)], None, None))
+    Ok((items, vec![("riccati", k.report)], None, None, None))
 }
 
 /// The LQG in velocity form with DC-gain precompensation.
@@ -224,6 +230,7 @@ fn lqg(
     let q_kf = q_kf.as_ref().map(|q| q.as_ref());
     let d = design::lqg_velocity(sys, q_lq.as_ref(), r_lq.as_ref(), q_kf, r_kf.as_ref())?;
     let rt = d.runtime();
+    let rt32 = d.runtime_in::<f32>();
     let ctl = d.controller()?;
     let kal = d.kalman;
     let items = vec![
@@ -250,6 +257,7 @@ fn lqg(
         reports,
         Some((rt.into(), Feedback::Output)),
         Some((ctl, false)),
+        Some(rt32.into()),
     ))
 }
 
@@ -257,6 +265,7 @@ fn lqg(
 fn dlqt_i(sys: &StateSpace, q: Mat<f64>, r: Mat<f64>) -> Result<Parts, tiller::DesignError> {
     let d = design::dlqt_i(sys, q.as_ref(), r.as_ref())?;
     let rt = d.runtime();
+    let rt32 = d.runtime_in::<f32>();
     let ctl = d.controller()?;
     let items = vec![
         Item::Mat("a_aug", "A~ = [[A, 0], [C, I]]", d.a_aug),
@@ -278,6 +287,7 @@ fn dlqt_i(sys: &StateSpace, q: Mat<f64>, r: Mat<f64>) -> Result<Parts, tiller::D
         vec![("riccati", d.report)],
         Some((rt.into(), Feedback::State)),
         Some((ctl, true)),
+        Some(rt32.into()),
     ))
 }
 
@@ -286,6 +296,7 @@ fn lqi(sys: &StateSpace, q: Mat<f64>, r: Mat<f64>) -> Result<Parts, tiller::Desi
     let d = design::lqi(sys, q.as_ref(), r.as_ref())?;
     // A continuous LQI runs in the simulator only at a sample time; discrete runs.
     let rt = d.runtime(None).ok().map(|rt| (rt.into(), Feedback::State));
+    let rt32 = d.runtime_in::<f32>(None).ok().map(Into::into);
     let ctl = d.controller()?;
     let items = vec![
         Item::Mat(
@@ -296,5 +307,11 @@ fn lqi(sys: &StateSpace, q: Mat<f64>, r: Mat<f64>) -> Result<Parts, tiller::Desi
         Item::Mat("p", "P (Riccati solution of the augmented problem)", d.p),
         Item::Poles("poles", "closed-loop poles of the augmented loop", d.poles),
     ];
-    Ok((items, vec![("riccati", d.report)], rt, Some((ctl, true))))
+    Ok((
+        items,
+        vec![("riccati", d.report)],
+        rt,
+        Some((ctl, true)),
+        rt32,
+    ))
 }

@@ -22,11 +22,10 @@ use crate::output::run::{
 use serde_json::{Value, json};
 use std::fmt::Write as _;
 use std::path::Path;
-use tiller::design::Runtime;
 use tiller::lti::{Short, StateSpace};
 use tiller::sim::ode::Integrator;
-use tiller::sim::{MonteCarlo, Outcome, PassThrough, Plant, Trace, simulate};
-use tiller_core::Controller as _;
+use tiller::sim::{InF32, MonteCarlo, Outcome, PassThrough, Plant, Trace, simulate};
+use tiller_core::Controller;
 
 /// The output files asked for on the command line.
 #[derive(Clone, Copy)]
@@ -84,6 +83,7 @@ pub fn run(
     csv_path: Option<&Path>,
     plot_path: Option<&Path>,
     progress: bool,
+    precision: Precision,
 ) -> Result<Output, CliError> {
     let doc = Doc::load(path)?;
     let paths = Paths {
@@ -95,7 +95,7 @@ pub fn run(
         return run_open_loop(&doc, paths);
     }
     let designed = design_doc(&doc)?;
-    run_designed(&doc, designed, csv_path, plot_path, progress)
+    run_designed(&doc, designed, csv_path, plot_path, progress, precision)
 }
 
 /// The plant a run integrates: the design's discrete model, or the file's nonlinear plant
@@ -116,6 +116,37 @@ fn plant_of<'a>(
     }
 }
 
+/// The number format the controller runs in (`simulate --type`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Precision {
+    /// The tiller-core runtime in f64 (the default).
+    #[default]
+    F64,
+    /// The runtime in f32, as a single-precision device runs it: y and r rounded to f32
+    /// on the way in, u widened to f64 on the way out; plant, noise and log stay f64.
+    F32,
+}
+
+impl Precision {
+    /// `--type`'s value.
+    pub fn parse(s: &str) -> Result<Precision, CliError> {
+        match s {
+            "f64" => Ok(Precision::F64),
+            "f32" => Ok(Precision::F32),
+            other => Err(CliError::usage(format!(
+                "--type: \"{other}\" is not a number format; use f64 or f32"
+            ))),
+        }
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            Precision::F64 => "f64",
+            Precision::F32 => "f32",
+        }
+    }
+}
+
 /// The simulation of an already loaded and designed file (`tiller check` reuses both).
 pub fn run_designed(
     doc: &Doc,
@@ -123,20 +154,44 @@ pub fn run_designed(
     csv_path: Option<&Path>,
     plot_path: Option<&Path>,
     progress: bool,
+    precision: Precision,
 ) -> Result<Output, CliError> {
+    let not_a_controller = |kind: &str| {
+        doc.err(
+            "design.kind",
+            format!("a \"{kind}\" design is not a controller to simulate"),
+        )
+    };
+    let (ctrl, feedback) = designed
+        .runtime
+        .take()
+        .ok_or_else(|| not_a_controller(designed.kind))?;
     let paths = Paths {
         csv: csv_path,
         plot: plot_path,
     };
-    let (ctrl, feedback) = designed.runtime.take().ok_or_else(|| {
-        doc.err(
-            "design.kind",
-            format!(
-                "a \"{}\" design is not a controller to simulate",
-                designed.kind
-            ),
-        )
-    })?;
+    match precision {
+        Precision::F64 => run_with(doc, designed, ctrl, feedback, paths, progress, precision),
+        Precision::F32 => {
+            let rt = designed
+                .runtime32
+                .take()
+                .ok_or_else(|| not_a_controller(designed.kind))?;
+            let ctrl = InF32::new(rt);
+            run_with(doc, designed, ctrl, feedback, paths, progress, precision)
+        }
+    }
+}
+
+fn run_with<C: Controller<f64> + Clone + Send + Sync>(
+    doc: &Doc,
+    designed: Designed,
+    ctrl: C,
+    feedback: tiller::sim::Feedback,
+    paths: Paths,
+    progress: bool,
+    precision: Precision,
+) -> Result<Output, CliError> {
     let sys = &designed.model;
     let run = simulation::closed_loop(doc, &designed.spec, sys, ctrl.n_references(), feedback)?;
     let plant = plant_of(&designed.spec, sys, run.ts, run.integrator);
@@ -146,14 +201,13 @@ pub fn run_designed(
         1 => None,
         runs => Some(run_monte_carlo(doc, &run, &plant, &ctrl, runs, progress)?),
     };
-    Ok(report_closed_loop(
-        doc,
-        &designed,
-        &run,
-        (&kept, bytes),
-        mc.as_ref(),
-        paths,
-    ))
+    let mut out = report_closed_loop(doc, &designed, &run, (&kept, bytes), mc.as_ref(), paths);
+    out.json["type"] = json!(precision.name());
+    if precision == Precision::F32 {
+        out.text
+            .push_str("(the controller ran in f32, as a single-precision device runs it)\n");
+    }
+    Ok(out)
 }
 
 /// What a closed loop keeps: the whole trace when the plot, step metrics or settling
@@ -174,12 +228,12 @@ fn keep_trace(run: &ClosedLoopRun, bytes: u128, p: usize, paths: Paths) -> Keep 
 /// The closed loop once: streamed to the CSV, kept or summed, plotted. The CSV is
 /// flushed before a divergence is reported, so the partial run is kept. What the run
 /// kept, and the bytes its whole trace takes.
-fn run_closed_loop(
+fn run_closed_loop<C: Controller<f64>>(
     doc: &Doc,
     designed: &Designed,
     run: &ClosedLoopRun,
     plant: &Plant,
-    mut ctrl: Runtime,
+    mut ctrl: C,
     paths: Paths,
     progress: bool,
 ) -> Result<(Kept, u128), CliError> {
@@ -260,11 +314,11 @@ fn labels<'a>(
 
 /// `runs` Monte-Carlo runs from copies of the designed runtime (each reset), seeds
 /// `seed`, `seed + 1`, ….
-fn run_monte_carlo(
+fn run_monte_carlo<C: Controller<f64> + Clone + Send + Sync>(
     doc: &Doc,
     run: &ClosedLoopRun,
     plant: &Plant,
-    ctrl: &Runtime,
+    ctrl: &C,
     runs: u64,
     progress: bool,
 ) -> Result<MonteCarlo, CliError> {

@@ -627,3 +627,24 @@ fn simulate_with_kinematics() {
     assert_eq!(na["indices"], nb["indices"]);
     assert_ne!(na["indices"], a["indices"]);
 }
+
+#[test]
+fn simulate_in_f32_is_the_device_arithmetic() {
+    let f64run = crate::common::json_of(&["simulate", "examples/helicopter_lqg.toml", "--json"]);
+    let f32run = crate::common::json_of(&[
+        "simulate",
+        "examples/helicopter_lqg.toml",
+        "--type",
+        "f32",
+        "--json",
+    ]);
+    assert_eq!(f64run["type"], "f64");
+    assert_eq!(f32run["type"], "f32");
+    // The same loop to f32 rounding: the indices agree to 1e-4 relative, and differ.
+    let a = f64run["indices"]["ise"][0].as_f64().unwrap();
+    let b = f32run["indices"]["ise"][0].as_f64().unwrap();
+    assert!(a != b && ((a - b) / a).abs() < 1e-4, "ISE {a} vs {b}");
+    let r = crate::common::tiller(&["simulate", "examples/helicopter_lqg.toml", "--type", "f16"]);
+    assert_eq!(r.code, 2);
+    assert!(r.stderr.contains("use f64 or f32"), "{}", r.stderr);
+}

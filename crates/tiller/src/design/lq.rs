@@ -32,12 +32,16 @@ impl From<riccati::Solution> for Lq {
 impl Lq {
     /// The regulator as a tiller-core runtime with run-time sizes (the host simulator).
     pub fn runtime(&self) -> tiller_core::StateFeedbackBuf<f64, Vec<f64>> {
-        tiller_core::StateFeedbackBuf::new(
-            self.k.ncols(),
-            self.k.nrows(),
-            super::row_major(self.k.as_ref()),
-        )
-        .expect("K is m x n")
+        self.runtime_in()
+    }
+
+    /// [`Lq::runtime`] in `R` (f32 for a single-precision device: K rounded once).
+    pub fn runtime_in<R: tiller_core::Real>(&self) -> tiller_core::StateFeedbackBuf<R, Vec<R>> {
+        let k = super::row_major(self.k.as_ref())
+            .into_iter()
+            .map(R::from_f64)
+            .collect();
+        tiller_core::StateFeedbackBuf::new(self.k.ncols(), self.k.nrows(), k).expect("K is m x n")
     }
 
     /// The regulator as a fixed-size tiller-core runtime (u = −K x); `None` when

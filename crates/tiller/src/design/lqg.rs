@@ -130,10 +130,16 @@ pub fn lqg_velocity(
 impl LqgDesign {
     /// The design as the tiller-core runtime the simulator and the device run.
     pub fn runtime(&self) -> tiller_core::Lqg<f64, Vec<f64>> {
+        self.runtime_in()
+    }
+
+    /// [`LqgDesign::runtime`] in `R` (f32 for a single-precision device: the combined
+    /// matrix is formed in f64 and rounded once).
+    pub fn runtime_in<R: tiller_core::Real>(&self) -> tiller_core::Lqg<R, Vec<R>> {
         let (na, m, p) = (self.aa.nrows(), self.ba.ncols(), self.ca.nrows());
-        let len = tiller_core::Lqg::<f64, Vec<f64>>::storage_len(na, m, p);
-        let mut rt =
-            tiller_core::Lqg::new(na, m, p, vec![0.0; len]).expect("buffer sized by storage_len");
+        let len = tiller_core::Lqg::<R, Vec<R>>::storage_len(na, m, p);
+        let mut rt = tiller_core::Lqg::new(na, m, p, vec![R::ZERO; len])
+            .expect("buffer sized by storage_len");
         let [k, ky, pc, aa, ba, ca, l] = self.blocks();
         rt.load(&k, &ky, &pc, &aa, &ba, &ca, &l)
             .expect("blocks sized by the design");

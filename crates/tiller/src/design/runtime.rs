@@ -1,8 +1,9 @@
-//! [`Runtime`]: any design's tiller-core controller (run-time sizes, f64) as one type, so
-//! a caller holding "the designed controller" can clone it (Monte Carlo) and run it with
-//! static dispatch (the simulator inlines its step) without knowing the kind.
+//! [`Runtime`]: any design's tiller-core controller (run-time sizes, in f64 or, as a
+//! device with single precision runs it, f32) as one type, so a caller holding "the
+//! designed controller" can clone it (Monte Carlo) and run it with static dispatch (the
+//! simulator inlines its step) without knowing the kind.
 
-use tiller_core::Controller;
+use tiller_core::{Controller, Real};
 
 /// The runtime of a designed controller, whichever the design.
 ///
@@ -18,15 +19,15 @@ use tiller_core::Controller;
 /// assert!((u[0] + lq.k[(0, 0)]).abs() < 1e-15); // u = −K x
 /// ```
 #[derive(Clone, Debug)]
-pub enum Runtime {
+pub enum Runtime<R: Real = f64> {
     /// u = −K x (DLQR, LQR).
-    StateFeedback(tiller_core::StateFeedbackBuf<f64, Vec<f64>>),
+    StateFeedback(tiller_core::StateFeedbackBuf<R, Vec<R>>),
     /// The velocity-form LQG with its Kalman predictor.
-    Lqg(tiller_core::Lqg<f64, Vec<f64>>),
+    Lqg(tiller_core::Lqg<R, Vec<R>>),
     /// DLQT-I tracking with integral action.
-    Dlqti(tiller_core::Dlqti<f64, Vec<f64>>),
+    Dlqti(tiller_core::Dlqti<R, Vec<R>>),
     /// MATLAB's LQI.
-    Lqi(tiller_core::Lqi<f64, Vec<f64>>),
+    Lqi(tiller_core::Lqi<R, Vec<R>>),
 }
 
 macro_rules! each {
@@ -40,7 +41,7 @@ macro_rules! each {
     };
 }
 
-impl Runtime {
+impl<R: Real> Runtime<R> {
     /// The kind, as `[design] kind` names it for a discrete design.
     pub fn kind(&self) -> &'static str {
         match self {
@@ -52,7 +53,7 @@ impl Runtime {
     }
 }
 
-impl Controller<f64> for Runtime {
+impl<R: Real> Controller<R> for Runtime<R> {
     #[inline]
     fn n_measurements(&self) -> usize {
         each!(self, c => c.n_measurements())
@@ -66,43 +67,43 @@ impl Controller<f64> for Runtime {
         each!(self, c => c.n_controls())
     }
     #[inline(always)]
-    fn step(&mut self, y: &[f64], r: &[f64], u: &mut [f64]) {
+    fn step(&mut self, y: &[R], r: &[R], u: &mut [R]) {
         each!(self, c => c.step(y, r, u))
     }
     fn reset(&mut self) {
         each!(self, c => c.reset())
     }
     #[inline]
-    fn state_estimate(&self) -> &[f64] {
+    fn state_estimate(&self) -> &[R] {
         each!(self, c => c.state_estimate())
     }
     #[inline]
-    fn control_ahead(&self, r: &[f64], u: &mut [f64]) -> bool {
+    fn control_ahead(&self, r: &[R], u: &mut [R]) -> bool {
         each!(self, c => c.control_ahead(r, u))
     }
     #[inline]
-    fn output_estimate(&self, yhat: &mut [f64]) -> bool {
+    fn output_estimate(&self, yhat: &mut [R]) -> bool {
         each!(self, c => c.output_estimate(yhat))
     }
 }
 
-impl From<tiller_core::StateFeedbackBuf<f64, Vec<f64>>> for Runtime {
-    fn from(c: tiller_core::StateFeedbackBuf<f64, Vec<f64>>) -> Runtime {
+impl<R: Real> From<tiller_core::StateFeedbackBuf<R, Vec<R>>> for Runtime<R> {
+    fn from(c: tiller_core::StateFeedbackBuf<R, Vec<R>>) -> Runtime<R> {
         Runtime::StateFeedback(c)
     }
 }
-impl From<tiller_core::Lqg<f64, Vec<f64>>> for Runtime {
-    fn from(c: tiller_core::Lqg<f64, Vec<f64>>) -> Runtime {
+impl<R: Real> From<tiller_core::Lqg<R, Vec<R>>> for Runtime<R> {
+    fn from(c: tiller_core::Lqg<R, Vec<R>>) -> Runtime<R> {
         Runtime::Lqg(c)
     }
 }
-impl From<tiller_core::Dlqti<f64, Vec<f64>>> for Runtime {
-    fn from(c: tiller_core::Dlqti<f64, Vec<f64>>) -> Runtime {
+impl<R: Real> From<tiller_core::Dlqti<R, Vec<R>>> for Runtime<R> {
+    fn from(c: tiller_core::Dlqti<R, Vec<R>>) -> Runtime<R> {
         Runtime::Dlqti(c)
     }
 }
-impl From<tiller_core::Lqi<f64, Vec<f64>>> for Runtime {
-    fn from(c: tiller_core::Lqi<f64, Vec<f64>>) -> Runtime {
+impl<R: Real> From<tiller_core::Lqi<R, Vec<R>>> for Runtime<R> {
+    fn from(c: tiller_core::Lqi<R, Vec<R>>) -> Runtime<R> {
         Runtime::Lqi(c)
     }
 }

@@ -92,8 +92,13 @@ impl Dlqti {
     /// The design as the tiller-core runtime (measurement: the full state x), its
     /// buffer on the heap.
     pub fn runtime(&self) -> tiller_core::Dlqti<f64, Vec<f64>> {
+        self.runtime_in()
+    }
+
+    /// [`Dlqti::runtime`] in `R` (f32 for a single-precision device).
+    pub fn runtime_in<R: tiller_core::Real>(&self) -> tiller_core::Dlqti<R, Vec<R>> {
         let len = self.storage_len();
-        self.load(vec![0.0; len])
+        self.load(vec![R::ZERO; len])
             .expect("buffer sized by storage_len")
     }
 
@@ -126,7 +131,10 @@ impl Dlqti {
 
     /// The runtime over `buf` with the design's blocks loaded; `None` when `buf` is not
     /// [`Dlqti::storage_len`] long.
-    fn load<S: AsRef<[f64]> + AsMut<[f64]>>(&self, buf: S) -> Option<tiller_core::Dlqti<f64, S>> {
+    fn load<R: tiller_core::Real, S: AsRef<[R]> + AsMut<[R]>>(
+        &self,
+        buf: S,
+    ) -> Option<tiller_core::Dlqti<R, S>> {
         let (n, m, p) = (self.k1.ncols(), self.k1.nrows(), self.k2.ncols());
         let mut rt = tiller_core::Dlqti::new(n, m, p, buf)?;
         rt.load(
@@ -161,9 +169,17 @@ impl Lqi {
     /// sample time (MATLAB's form) and `h` must be `None` or equal to it; a continuous
     /// design needs the rate the controller runs at, `h`, and integrates by forward Euler.
     pub fn runtime(&self, h: Option<f64>) -> Result<tiller_core::Lqi<f64, Vec<f64>>> {
+        self.runtime_in(h)
+    }
+
+    /// [`Lqi::runtime`] in `R` (f32 for a single-precision device).
+    pub fn runtime_in<R: tiller_core::Real>(
+        &self,
+        h: Option<f64>,
+    ) -> Result<tiller_core::Lqi<R, Vec<R>>> {
         let len = self.storage_len();
         Ok(self
-            .load(vec![0.0; len], h)?
+            .load(vec![R::ZERO; len], h)?
             .expect("buffer sized by storage_len"))
     }
 
@@ -188,11 +204,11 @@ impl Lqi {
 
     /// The runtime over `buf` at the integration step `h` (see [`Lqi::runtime`]); `None`
     /// when `buf` is not [`Lqi::storage_len`] long.
-    fn load<S: AsRef<[f64]> + AsMut<[f64]>>(
+    fn load<R: tiller_core::Real, S: AsRef<[R]> + AsMut<[R]>>(
         &self,
         buf: S,
         h: Option<f64>,
-    ) -> Result<Option<tiller_core::Lqi<f64, S>>> {
+    ) -> Result<Option<tiller_core::Lqi<R, S>>> {
         let (m, n, p) = (self.k.nrows(), self.c.ncols(), self.c.nrows());
         let h = match (self.ts, h) {
             (Some(ts), None) => ts,

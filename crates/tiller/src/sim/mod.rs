@@ -22,6 +22,7 @@ mod noise;
 pub mod ode;
 mod open_loop;
 mod plant;
+mod precision;
 mod scenario;
 
 pub use crate::signal::{Profile, Sink, Trace};
@@ -30,6 +31,7 @@ pub use monte_carlo::{MonteCarlo, monte_carlo, seeds};
 pub use noise::{Noise, check_covariance};
 pub use open_loop::{impulse_response, initial_response, lsim, lsim_with, step_response};
 pub use plant::Plant;
+pub use precision::InF32;
 pub use scenario::{Feedback, Limits, Scenario};
 
 /// How a run ended.
