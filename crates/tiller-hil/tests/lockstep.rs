@@ -12,7 +12,8 @@ use tiller::plants::{Fossen3Dof, helicopter};
 use tiller::sim::{Feedback, Limits, Noise, Profile, Scenario, Trace, simulate};
 use tiller_core::frame::Format;
 use tiller_hil::{
-    Device, DeviceExit, Faults, FaultyLink, HilError, HilHost, HilOptions, StopReason, duplex,
+    ChannelLink, Device, DeviceExit, FaultCounts, Faults, FaultyLink, HilError, HilHost,
+    HilOptions, StopReason, duplex,
 };
 
 fn heli() -> (StateSpace, tiller::design::LqgDesign, Scenario) {
@@ -47,6 +48,30 @@ fn trace(sys: &StateSpace, sc: &Scenario, nr: usize) -> Trace {
     Trace::with_capacity((sys.n(), sys.m(), sys.p(), nr), sc.n_steps)
 }
 
+/// Serves `rt` (in `format`, sample time `ts`) over `link` on its own thread, with
+/// `faults` injected into what it sends; joins to how serving ended, the controller
+/// steps taken and the faults injected.
+fn spawn_device<R, C>(
+    rt: C,
+    format: Format,
+    ts: f64,
+    link: ChannelLink,
+    faults: Faults,
+) -> thread::JoinHandle<(Result<DeviceExit, String>, u64, FaultCounts)>
+where
+    R: tiller_core::Real + Send + 'static,
+    C: tiller_core::Controller<R> + Send + 'static,
+{
+    thread::spawn(move || {
+        let mut link = FaultyLink::new(link, faults);
+        let mut dev = Device::new(rt, format, ts);
+        let exit = dev
+            .serve(&mut link, Duration::from_secs(10))
+            .map_err(|e| e.to_string());
+        (exit, dev.steps(), link.counts())
+    })
+}
+
 /// The bits of a trace's signals.
 fn bits(t: &Trace) -> Vec<u64> {
     [&t.y, &t.u, &t.x, &t.r]
@@ -60,13 +85,8 @@ fn helicopter_lqg_in_lockstep_is_the_simulation_bit_for_bit() {
     let (sys, d, sc) = heli();
     let mut want = trace(&sys, &sc, 2);
     simulate(&sys, &mut d.runtime(), &sc, &mut want).unwrap();
-    let (host_end, mut dev_end) = duplex();
-    let rt = d.runtime();
-    let device = thread::spawn(move || {
-        let mut dev = Device::new(rt, Format::F64, 0.05);
-        let exit = dev.serve(&mut dev_end, Duration::from_secs(10)).unwrap();
-        (exit, dev.steps())
-    });
+    let (host_end, dev_end) = duplex();
+    let device = spawn_device(d.runtime(), Format::F64, 0.05, dev_end, Faults::default());
     let mut host = HilHost::connect(host_end, (2, 2, 2), 0.05, fast()).unwrap();
     let mut got = trace(&sys, &sc, 2);
     let out = simulate(&sys, &mut host, &sc, &mut got).unwrap();
@@ -80,8 +100,8 @@ fn helicopter_lqg_in_lockstep_is_the_simulation_bit_for_bit() {
     let rtt = host.stats().rtt_summary().unwrap();
     assert!(rtt[0] > 0.0 && rtt[3] >= rtt[1]);
     drop(host);
-    let (exit, steps) = device.join().unwrap();
-    assert_eq!(exit, DeviceExit::Closed);
+    let (exit, steps, _) = device.join().unwrap();
+    assert_eq!(exit, Ok(DeviceExit::Closed));
     assert_eq!(steps, sc.n_steps as u64);
 }
 
@@ -96,13 +116,8 @@ fn usv_dlqt_i_over_a_lossy_link_recovers_and_still_equals_the_simulation() {
         .refs(Profile::steps(vec![(0.0, vec![1.0, 0.5, 0.2])], 3).unwrap());
     let mut want = trace(&sys, &sc, 3);
     simulate(&sys, &mut d.runtime(), &sc, &mut want).unwrap();
-    let (host_end, mut dev_end) = duplex();
-    let rt = d.runtime();
-    let device = thread::spawn(move || {
-        let mut dev = Device::new(rt, Format::F64, 0.1);
-        dev.serve(&mut dev_end, Duration::from_secs(10)).unwrap();
-        dev.steps()
-    });
+    let (host_end, dev_end) = duplex();
+    let device = spawn_device(d.runtime(), Format::F64, 0.1, dev_end, Faults::default());
     let lossy = FaultyLink::new(
         host_end,
         Faults {
@@ -132,7 +147,7 @@ fn usv_dlqt_i_over_a_lossy_link_recovers_and_still_equals_the_simulation() {
         "{dropped} dropped, {retries} retries"
     );
     // Every sample stepped the controller once: retries are answered from the cache.
-    assert_eq!(device.join().unwrap(), 300);
+    assert_eq!(device.join().unwrap().1, 300);
 }
 
 #[test]
@@ -141,23 +156,17 @@ fn a_vanished_device_stops_the_run_at_that_sample() {
     let mut want = trace(&sys, &sc, 2);
     simulate(&sys, &mut d.runtime(), &sc, &mut want).unwrap();
     let (host_end, dev_end) = duplex();
-    let rt = d.runtime();
     // The device answers HELLO and 100 MEASUREs, then its port closes.
-    let device = thread::spawn(move || {
-        let mut link = FaultyLink::new(
-            dev_end,
-            Faults {
-                close_after: Some(101),
-                ..Faults::default()
-            },
-        );
-        let mut dev = Device::new(rt, Format::F64, 0.05);
-        let _ = dev.serve(&mut link, Duration::from_secs(10));
-    });
+    let faults = Faults {
+        close_after: Some(101),
+        ..Faults::default()
+    };
+    let device = spawn_device(d.runtime(), Format::F64, 0.05, dev_end, faults);
     let mut host = HilHost::connect(host_end, (2, 2, 2), 0.05, fast()).unwrap();
     let mut got = trace(&sys, &sc, 2);
     let out = simulate(&sys, &mut host, &sc, &mut got).unwrap();
-    device.join().unwrap();
+    // The device stopped serving when its port closed under it.
+    assert_eq!(device.join().unwrap().0, Ok(DeviceExit::Closed));
     assert_eq!(out.diverged_at, Some(100));
     assert_eq!(host.stop_reason(), Some(StopReason::DeviceClosed));
     assert_eq!(got.len(), 100);
@@ -168,19 +177,16 @@ fn a_vanished_device_stops_the_run_at_that_sample() {
 #[test]
 fn a_device_of_other_sizes_or_silence_is_refused_at_hello() {
     let (_, d, _) = heli();
-    let (host_end, mut dev_end) = duplex();
-    let rt = d.runtime();
-    let device = thread::spawn(move || {
-        let mut dev = Device::new(rt, Format::F64, 0.05);
-        let _ = dev.serve(&mut dev_end, Duration::from_secs(5));
-    });
+    let (host_end, dev_end) = duplex();
+    let device = spawn_device(d.runtime(), Format::F64, 0.05, dev_end, Faults::default());
     let e = HilHost::connect(host_end, (3, 3, 3), 0.05, fast()).unwrap_err();
     assert!(matches!(e, HilError::Dimensions { .. }));
     assert_eq!(
         e.to_string(),
         "dimensions differ: device ny=2 nr=2 nu=2, experiment ny=3 nr=3 nu=3"
     );
-    device.join().unwrap();
+    // The refused host hung up; the device saw it.
+    assert_eq!(device.join().unwrap().0, Ok(DeviceExit::Closed));
     // Nobody answers: refused after the connect timeout.
     let (host_end, _silent) = duplex();
     let opts = HilOptions {
@@ -197,21 +203,13 @@ fn corrupted_replies_are_rejected_counted_and_recovered() {
     let mut want = trace(&sys, &sc, 2);
     simulate(&sys, &mut d.runtime(), &sc, &mut want).unwrap();
     let (host_end, dev_end) = duplex();
-    let rt = d.runtime();
-    let device = thread::spawn(move || {
-        // Every 29th CONTROL arrives with a flipped bit.
-        let mut link = FaultyLink::new(
-            dev_end,
-            Faults {
-                corrupt_every: Some(29),
-                skip: 1,
-                ..Faults::default()
-            },
-        );
-        let mut dev = Device::new(rt, Format::F64, 0.05);
-        dev.serve(&mut link, Duration::from_secs(10)).unwrap();
-        (dev.steps(), link.counts().corrupted)
-    });
+    // Every 29th CONTROL arrives with a flipped bit.
+    let faults = Faults {
+        corrupt_every: Some(29),
+        skip: 1,
+        ..Faults::default()
+    };
+    let device = spawn_device(d.runtime(), Format::F64, 0.05, dev_end, faults);
     let opts = HilOptions {
         timeout: Duration::from_millis(50),
         retries: 5,
@@ -224,7 +222,8 @@ fn corrupted_replies_are_rejected_counted_and_recovered() {
     assert!(bits(&got) == bits(&want));
     let stats = host.stats().clone();
     drop(host);
-    let (steps, corrupted) = device.join().unwrap();
+    let (_, steps, counts) = device.join().unwrap();
+    let corrupted = counts.corrupted;
     assert_eq!(steps, sc.n_steps as u64);
     assert!(corrupted > 15, "{corrupted}");
     // Each damaged CONTROL was rejected by the codec (twice when the flipped bit made a
@@ -244,12 +243,9 @@ fn an_f32_device_equals_the_f32_simulation_bit_for_bit() {
     // The simulation with the controller in f32 as the device runs it.
     let mut want = trace(&sys, &sc, 2);
     simulate(&sys, &mut InF32::new(d.runtime_in::<f32>()), &sc, &mut want).unwrap();
-    let (host_end, mut dev_end) = duplex();
+    let (host_end, dev_end) = duplex();
     let rt = d.runtime_in::<f32>();
-    let device = thread::spawn(move || {
-        let mut dev = Device::new(rt, Format::F32, 0.05);
-        dev.serve(&mut dev_end, Duration::from_secs(10)).unwrap();
-    });
+    let device = spawn_device(rt, Format::F32, 0.05, dev_end, Faults::default());
     let mut host = HilHost::connect(host_end, (2, 2, 2), 0.05, fast()).unwrap();
     assert_eq!(host.format(), Format::F32);
     let mut got = trace(&sys, &sc, 2);
@@ -274,5 +270,5 @@ fn an_f32_device_equals_the_f32_simulation_bit_for_bit() {
         "f32 vs f64 controls differ by {diff}"
     );
     drop(host);
-    device.join().unwrap();
+    assert_eq!(device.join().unwrap().0, Ok(DeviceExit::Closed));
 }
