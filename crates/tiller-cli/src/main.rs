@@ -189,6 +189,22 @@ enum Command {
         #[arg(long)]
         plot: Option<PathBuf>,
     },
+    /// The device emulator: the file's designed controller behind a serial port, answering
+    /// the lockstep HIL protocol (docs/protocol.md) as firmware would, until the port
+    /// hangs up.
+    Device {
+        /// Experiment file with [model] (discrete) and a controller [design].
+        file: PathBuf,
+        /// The serial port (an existing device, for example a pty's slave).
+        #[arg(long)]
+        port: String,
+        /// Baud rate (a positive integer; the link is not throttled).
+        #[arg(long, default_value_t = 115_200)]
+        baud: u32,
+        /// The controller's number format on the device and the wire: f64 or f32.
+        #[arg(long = "type", default_value = "f64")]
+        number_type: String,
+    },
     /// Gain, phase and delay margins of the [model] as the open loop L under unity negative
     /// feedback (MATLAB's margin and allmargin), with the peaks Ms of |S| and Mt of |T|.
     Margins {
@@ -384,6 +400,15 @@ fn run(cli: &Cli) -> Result<Output, CliError> {
             grid,
             plot,
         } => cmd::sigma::run(file, at, grid.grid(), plot.as_deref()),
+        Command::Device {
+            file,
+            port,
+            baud,
+            number_type,
+        } => {
+            let precision = cmd::simulate::Precision::parse(number_type)?;
+            cmd::device::run(file, port, *baud, precision)
+        }
         Command::Margins { file, plot } => cmd::freq::run_margins(file, plot.as_deref()),
         Command::Rlocus { file, points, plot } => {
             cmd::freq::run_rlocus(file, *points, plot.as_deref())

@@ -7,6 +7,7 @@ pub mod check;
 pub mod convert;
 pub mod decouple;
 pub mod design;
+pub mod device;
 pub mod freq;
 pub mod ident;
 pub mod riccati;

@@ -6,6 +6,7 @@
 mod bad_input;
 mod check;
 mod common;
+mod device;
 mod freq;
 mod golden;
 mod ident;

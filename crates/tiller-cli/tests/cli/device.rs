@@ -1,0 +1,143 @@
+//! `tiller device` as a separate process on a pseudo-terminal, with this test as the HIL
+//! host on the other end: the run equals the in-process simulation of the same file's
+//! design; a missing or busy port is refused (exit 2); a hang-up ends it with exit 0.
+
+use crate::common::{root, tiller};
+use serialport::SerialPort;
+use std::os::fd::{FromRawFd, IntoRawFd};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+use tiller::sim::{Feedback, Profile, Scenario, Trace, simulate};
+use tiller_cli::cmd::design::design_doc;
+use tiller_cli::file::Doc;
+use tiller_hil::{HilHost, HilOptions, SerialLink};
+
+#[test]
+fn the_device_command_serves_the_helicopter_over_a_pty() {
+    let file = root().join("examples/helicopter_lqg.toml");
+    let mut designed = design_doc(&Doc::load(&file).unwrap()).unwrap();
+    let (mut rt, _) = designed.runtime.take().unwrap();
+    let sys = designed.model.clone();
+    let sc = Scenario::new(400)
+        .feedback(Feedback::Output)
+        .refs(Profile::steps(vec![(0.0, vec![1.5, 0.4]), (10.0, vec![1.3, 0.5])], 2).unwrap());
+    let mut want = Trace::with_capacity((4, 2, 2, 2), sc.n_steps);
+    simulate(&sys, &mut rt, &sc, &mut want).unwrap();
+
+    let (master, slave) = serialport::TTYPort::pair().expect("a pty pair");
+    let path = slave.name().expect("the slave's name");
+    let master = close_on_exec(master);
+    // A plain handle keeps the pty up (no lock) until the device has opened it.
+    let keep = std::fs::OpenOptions::new()
+        .read(true)
+        .write(true)
+        .open(&path)
+        .unwrap();
+    drop(slave);
+    let child = Command::new(env!("CARGO_BIN_EXE_tiller"))
+        .args([
+            "device",
+            "examples/helicopter_lqg.toml",
+            "--port",
+            &path,
+            "--json",
+        ])
+        .current_dir(root())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the binary runs");
+    let link = SerialLink::from_port(master, "pty master");
+    let mut host = HilHost::connect(link, (2, 2, 2), 0.05, HilOptions::default()).unwrap();
+    let mut got = Trace::with_capacity((4, 2, 2, 2), sc.n_steps);
+    simulate(&sys, &mut host, &sc, &mut got).unwrap();
+    assert_eq!(host.stop_reason(), None);
+    assert_eq!(
+        got.u, want.u,
+        "the device process's controls are the simulation's"
+    );
+    assert_eq!(got.y, want.y);
+    // Hang up: the device process ends, exit 0, and says how many samples it served.
+    drop(host);
+    drop(keep);
+    let out = wait_at_most(child, Duration::from_secs(20));
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["steps"], 400);
+    assert_eq!(v["exit"], "closed");
+    assert_eq!(v["type"], "f64");
+}
+
+#[test]
+fn the_device_command_refuses_a_missing_or_busy_port() {
+    let r = tiller(&[
+        "device",
+        "examples/helicopter_lqg.toml",
+        "--port",
+        "/dev/tiller-no-such-port",
+    ]);
+    assert_eq!(r.code, 2);
+    assert!(
+        r.stderr.contains("/dev/tiller-no-such-port: no such port"),
+        "{}",
+        r.stderr
+    );
+    let (master, slave) = serialport::TTYPort::pair().unwrap();
+    let path = slave.name().unwrap();
+    drop(slave);
+    let held = SerialLink::open(&path, 115_200).unwrap();
+    let r = tiller(&["device", "examples/helicopter_lqg.toml", "--port", &path]);
+    assert_eq!(r.code, 2);
+    assert!(
+        r.stderr.contains(&format!("{path}: port busy")),
+        "{}",
+        r.stderr
+    );
+    drop((held, master));
+    // An estimator is not a controller a device can run.
+    let r = tiller(&[
+        "device",
+        "crates/tiller-cli/tests/data/kalman_helicopter.toml",
+        "--port",
+        "/dev/null",
+    ]);
+    assert_eq!(r.code, 2);
+    assert!(
+        r.stderr.contains("not a controller a device can run"),
+        "{}",
+        r.stderr
+    );
+}
+
+/// The pty master with close-on-exec set (serialport's `pair` leaves it inheritable, and a
+/// child that inherits it would keep the pty up after this end hangs up): a CLOEXEC
+/// duplicate replaces the original descriptor.
+fn close_on_exec(master: serialport::TTYPort) -> serialport::TTYPort {
+    let fd = master.into_raw_fd();
+    // SAFETY: `fd` was just released by the TTYPort and is owned by nothing else.
+    let original = unsafe { std::fs::File::from_raw_fd(fd) };
+    let dup = original.try_clone().expect("F_DUPFD_CLOEXEC");
+    drop(original);
+    // SAFETY: the duplicate's descriptor is owned by `dup` alone and handed over here.
+    unsafe { serialport::TTYPort::from_raw_fd(dup.into_raw_fd()) }
+}
+
+/// The child's output once it exits, or a test failure (and the child killed) after
+/// `limit`: a stuck device must fail the test, never hang the suite.
+fn wait_at_most(mut child: Child, limit: Duration) -> Output {
+    let start = Instant::now();
+    while child.try_wait().expect("wait").is_none() {
+        if start.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("the device process did not exit within {limit:?} of the hang-up");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.wait_with_output().expect("output")
+}
