@@ -8,8 +8,10 @@ use tiller::{DesignError, IdentError, ModelError, RiccatiError, SimError};
 pub enum Kind {
     /// The input is malformed, inconsistent or asks for something undefined.
     Input,
-    /// The computation failed on valid input.
+    /// The computation failed on valid input, or a run was aborted by a link fault.
     Numerical,
+    /// The user stopped a run (SIGINT): exit 130, as a shell reports it.
+    Interrupted,
 }
 
 /// A one-line error naming the file and key where it applies.
@@ -19,6 +21,9 @@ pub struct CliError {
     pub kind: Kind,
     /// The whole message, file and key included.
     pub msg: String,
+    /// What a run did before it stopped (its JSON and its text), printed on stdout as a
+    /// successful run's would be: a failed HIL run still reports its samples.
+    pub report: Option<Box<(serde_json::Value, String)>>,
 }
 
 impl CliError {
@@ -32,6 +37,7 @@ impl CliError {
         CliError {
             kind: Kind::Input,
             msg,
+            report: None,
         }
     }
 
@@ -40,6 +46,7 @@ impl CliError {
         CliError {
             kind: Kind::Input,
             msg: msg.to_string(),
+            report: None,
         }
     }
 
@@ -48,6 +55,7 @@ impl CliError {
         CliError {
             kind: Kind::Numerical,
             msg: msg.to_string(),
+            report: None,
         }
     }
 
@@ -66,11 +74,24 @@ impl CliError {
         out
     }
 
+    /// The same error of another class.
+    pub fn kind(mut self, kind: Kind) -> Self {
+        self.kind = kind;
+        self
+    }
+
+    /// The error with the report of what was done before it (`json`, `text`).
+    pub fn with_report(mut self, json: serde_json::Value, text: String) -> Self {
+        self.report = Some(Box::new((json, text)));
+        self
+    }
+
     /// The process exit status.
     pub fn exit_code(&self) -> i32 {
         match self.kind {
             Kind::Input => 2,
             Kind::Numerical => 1,
+            Kind::Interrupted => 130,
         }
     }
 }

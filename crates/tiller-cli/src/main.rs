@@ -47,6 +47,37 @@ impl GridArgs {
     }
 }
 
+/// The serial link options of `hil` (and `run`).
+#[derive(Args)]
+struct LinkArgs {
+    /// The serial port (an existing device: a USB-serial board, a pty's slave).
+    #[arg(long)]
+    port: String,
+    /// Baud rate (a positive integer; the link is not throttled, throughput is reported).
+    #[arg(long, default_value_t = 115_200)]
+    baud: u32,
+    /// How long to wait for each reply, ms.
+    #[arg(long = "timeout-ms", default_value_t = 100)]
+    timeout_ms: u64,
+    /// Resends of an unanswered frame before the run stops.
+    #[arg(long, default_value_t = 3)]
+    retries: u32,
+    /// How long to keep sending HELLO until the device answers, s.
+    #[arg(long = "connect-timeout", default_value_t = 5.0)]
+    connect_timeout: f64,
+}
+
+impl LinkArgs {
+    fn options(&self) -> cmd::hil::LinkOptions {
+        cmd::hil::LinkOptions {
+            baud: self.baud,
+            timeout_ms: self.timeout_ms,
+            retries: self.retries,
+            connect_timeout: self.connect_timeout,
+        }
+    }
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Poles, zeros, DC gain, controllability/observability ranks and stability of a model.
@@ -204,6 +235,25 @@ enum Command {
         /// The controller's number format on the device and the wire: f64 or f32.
         #[arg(long = "type", default_value = "f64")]
         number_type: String,
+    },
+    /// Lockstep hardware in the loop: the file's plant simulated here, its controller on
+    /// the device behind --port (firmware or `tiller device`), one MEASURE/CONTROL round
+    /// trip per sample; the log equals `simulate --csv` on a lossless link. Exit 0
+    /// completed, 1 stopped by a link fault, 2 refused, 130 interrupted.
+    Hil {
+        /// Experiment file with [model] (discrete), a controller [design] and [simulation].
+        file: PathBuf,
+        #[command(flatten)]
+        link: LinkArgs,
+        /// Write every sample to this CSV as it comes (flushed per row; simulate's columns).
+        #[arg(long)]
+        log: Option<PathBuf>,
+        /// Pace the samples at Ts on the monotonic clock (default: as fast as the link).
+        #[arg(long)]
+        realtime: bool,
+        /// Stop after this many samples (default: t_final / Ts).
+        #[arg(long)]
+        samples: Option<usize>,
     },
     /// Gain, phase and delay margins of the [model] as the open loop L under unity negative
     /// feedback (MATLAB's margin and allmargin), with the peaks Ms of |S| and Mt of |T|.
@@ -409,6 +459,20 @@ fn run(cli: &Cli) -> Result<Output, CliError> {
             let precision = cmd::simulate::Precision::parse(number_type)?;
             cmd::device::run(file, port, *baud, precision)
         }
+        Command::Hil {
+            file,
+            link,
+            log,
+            realtime,
+            samples,
+        } => cmd::hil::run(&cmd::hil::HilArgs {
+            file,
+            port: &link.port,
+            link: link.options(),
+            log: log.as_deref(),
+            realtime: *realtime,
+            samples: *samples,
+        }),
         Command::Margins { file, plot } => cmd::freq::run_margins(file, plot.as_deref()),
         Command::Rlocus { file, points, plot } => {
             cmd::freq::run_rlocus(file, *points, plot.as_deref())
@@ -513,8 +577,15 @@ fn main() {
             if r.is_err() || missed { 1 } else { 0 }
         }
         Err(e) => {
-            if cli.json {
-                println!("{}", serde_json::json!({ "error": e.msg }));
+            match (&e.report, cli.json) {
+                (Some(r), true) => {
+                    let mut v = r.0.clone();
+                    v["error"] = serde_json::json!(e.msg);
+                    println!("{v}");
+                }
+                (Some(r), false) => print!("{}", r.1),
+                (None, true) => println!("{}", serde_json::json!({ "error": e.msg })),
+                (None, false) => {}
             }
             eprintln!("error: {e}");
             e.exit_code()

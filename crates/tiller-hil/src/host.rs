@@ -103,6 +103,8 @@ pub enum StopReason {
     Timeout,
     /// A CONTROL held NaN or Inf: `nan_control`.
     NanControl,
+    /// The user stopped the run (SIGINT): `interrupted`.
+    Interrupted,
 }
 
 impl StopReason {
@@ -112,6 +114,7 @@ impl StopReason {
             StopReason::DeviceClosed => "device_closed",
             StopReason::Timeout => "timeout",
             StopReason::NanControl => "nan_control",
+            StopReason::Interrupted => "interrupted",
         }
     }
 }
@@ -129,6 +132,10 @@ pub struct HilStats {
     pub bad_payloads: u32,
     /// Round trip of each sample, MEASURE sent to CONTROL decoded, µs.
     pub rtt_us: Vec<f64>,
+    /// Bytes written to the link (frames and delimiters).
+    pub bytes_sent: u64,
+    /// Bytes read from the link.
+    pub bytes_received: u64,
 }
 
 impl HilStats {
@@ -138,10 +145,16 @@ impl HilStats {
             return None;
         }
         let mut v = self.rtt_us.clone();
-        v.sort_by(f64::total_cmp);
-        let at = |q: f64| v[((v.len() - 1) as f64 * q).round() as usize];
-        Some([v[0], at(0.5), at(0.99), v[v.len() - 1]])
+        Some(quantiles(&mut v))
     }
+}
+
+/// (min, median, p99, max) of a non-empty sample (sorted in place), each the nearest-rank
+/// value.
+pub fn quantiles(v: &mut [f64]) -> [f64; 4] {
+    v.sort_by(f64::total_cmp);
+    let at = |q: f64| v[((v.len() - 1) as f64 * q).round() as usize];
+    [v[0], at(0.5), at(0.99), v[v.len() - 1]]
 }
 
 /// The host end of a lockstep session over `L` (see the module docs).
@@ -179,6 +192,7 @@ impl<L: Link> HilHost<L> {
         let mut wire = vec![0u8; MAX_FRAME];
         let start = Instant::now();
         let mut seq = 0u16;
+        let mut sent = 0u64;
         let hello = 'outer: loop {
             if start.elapsed() >= opts.connect_timeout {
                 return Err(HilError::NoHello(opts.connect_timeout));
@@ -186,6 +200,7 @@ impl<L: Link> HilHost<L> {
             let n = encode_frame(MsgType::Hello, seq, &[], &mut wire).map_err(frame_bug)?;
             seq = seq.wrapping_add(1);
             link.send(&wire[..n])?;
+            sent += n as u64;
             let deadline = Instant::now() + opts.hello_every;
             while let Some((ty, p)) = frames.next(&mut link, deadline)? {
                 match ty {
@@ -229,6 +244,8 @@ impl<L: Link> HilHost<L> {
         }
         let stats = HilStats {
             frames_rejected: frames.rejected(),
+            bytes_sent: sent,
+            bytes_received: frames.received,
             ..HilStats::default()
         };
         Ok(HilHost {
@@ -284,10 +301,12 @@ impl<L: Link> HilHost<L> {
             .expect("sized at connect");
             self.seq = self.seq.wrapping_add(1);
             self.link.send(&self.wire[..len]).map_err(closed)?;
+            self.stats.bytes_sent += len as u64;
             let deadline = Instant::now() + self.opts.timeout;
             loop {
                 let got = self.frames.next(&mut self.link, deadline).map_err(closed);
                 self.stats.frames_rejected = self.frames.rejected();
+                self.stats.bytes_received = self.frames.received;
                 match got? {
                     None => break,
                     Some((MsgType::Control, p)) => match read_reals(fmt, &p, u) {
@@ -329,6 +348,8 @@ fn frame_bug(e: FrameError) -> HilError {
 pub(crate) struct FrameReader {
     dec: Box<Decoder<MAX_FRAME>>,
     inbox: std::collections::VecDeque<u8>,
+    /// Bytes read from the link so far.
+    pub(crate) received: u64,
 }
 
 impl FrameReader {
@@ -336,6 +357,7 @@ impl FrameReader {
         FrameReader {
             dec: Box::new(Decoder::new()),
             inbox: std::collections::VecDeque::new(),
+            received: 0,
         }
     }
 
@@ -363,7 +385,10 @@ impl FrameReader {
                 return Ok(None);
             }
             match link.recv(&mut buf, deadline - now) {
-                Ok(n) => self.inbox.extend(&buf[..n]),
+                Ok(n) => {
+                    self.received += n as u64;
+                    self.inbox.extend(&buf[..n]);
+                }
                 Err(LinkError::Timeout(_)) => return Ok(None),
                 Err(e) => return Err(e),
             }
@@ -401,7 +426,9 @@ impl<L: Link> Controller<f64> for HilHost<L> {
     fn reset(&mut self) {
         if let Ok(n) = encode_frame(MsgType::Reset, self.seq, &[], &mut self.wire) {
             self.seq = self.seq.wrapping_add(1);
-            let _ = self.link.send(&self.wire[..n]);
+            if self.link.send(&self.wire[..n]).is_ok() {
+                self.stats.bytes_sent += n as u64;
+            }
         }
         self.k = 0;
     }

@@ -11,13 +11,17 @@ mod channel;
 mod device;
 mod faults;
 mod host;
+mod pace;
 mod serial;
+mod signal;
 
 pub use channel::{ChannelLink, duplex};
 pub use device::{Device, DeviceExit};
 pub use faults::{FaultCounts, Faults, FaultyLink};
-pub use host::{HilError, HilHost, HilOptions, HilStats, MAX_FRAME, StopReason};
+pub use host::{HilError, HilHost, HilOptions, HilStats, MAX_FRAME, StopReason, quantiles};
+pub use pace::{Clock, Paced};
 pub use serial::SerialLink;
+pub use signal::sigint_flag;
 
 use std::collections::VecDeque;
 use std::time::Duration;

@@ -6,6 +6,7 @@
 
 use super::Output;
 use super::design::design_doc;
+use super::hil::port_error;
 use super::simulate::Precision;
 use crate::error::CliError;
 use crate::file::Doc;
@@ -13,7 +14,7 @@ use serde_json::json;
 use std::path::Path;
 use std::time::Duration;
 use tiller_core::frame::Format;
-use tiller_hil::{Device, DeviceExit, LinkError, SerialLink};
+use tiller_hil::{Device, DeviceExit, SerialLink};
 
 /// How long a silent port is waited on before the wait starts again (no timeout: a
 /// device waits for its host).
@@ -78,14 +79,5 @@ fn serve<R: tiller_core::Real, C: tiller_core::Controller<R>>(
             Ok(exit) => return Ok((exit, dev.steps())),
             Err(e) => return Err(port_error(port, e)),
         }
-    }
-}
-
-/// A port that cannot be used: exit 2 with the reason (`PATH: no such port`, `PATH: port
-/// busy`, …).
-fn port_error(port: &str, e: LinkError) -> CliError {
-    match e {
-        LinkError::NoPort(_) | LinkError::Busy(_) => CliError::usage(e),
-        other => CliError::usage(format!("--port {port}: {other}")),
     }
 }

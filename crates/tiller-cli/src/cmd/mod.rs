@@ -9,6 +9,7 @@ pub mod decouple;
 pub mod design;
 pub mod device;
 pub mod freq;
+pub mod hil;
 pub mod ident;
 pub mod riccati;
 pub mod sigma;

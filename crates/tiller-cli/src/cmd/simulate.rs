@@ -29,21 +29,37 @@ use tiller_core::Controller;
 
 /// The output files asked for on the command line.
 #[derive(Clone, Copy)]
-struct Paths<'a> {
-    csv: Option<&'a Path>,
-    plot: Option<&'a Path>,
+pub(crate) struct Paths<'a> {
+    /// The CSV of the run (`--csv`, or `--log` for `hil`).
+    pub(crate) csv: Option<&'a Path>,
+    /// The figure.
+    pub(crate) plot: Option<&'a Path>,
+    /// The option that named the CSV.
+    pub(crate) csv_option: &'static str,
+    /// The CSV is flushed after each row (a log of a run on hardware).
+    pub(crate) flush_rows: bool,
 }
 
-impl Paths<'_> {
+impl<'a> Paths<'a> {
+    /// `simulate`'s `--csv` and `--plot`.
+    pub(crate) fn new(csv: Option<&'a Path>, plot: Option<&'a Path>) -> Self {
+        Paths {
+            csv,
+            plot,
+            csv_option: "--csv",
+            flush_rows: false,
+        }
+    }
+
     /// Refuses, before any work, an output file that is the input file or that cannot be
     /// written (a missing directory, a plot not ending in .png or .svg): a long run must
     /// not end in an error it could have had at the start.
-    fn check(&self, input: &Path) -> Result<(), CliError> {
+    pub(crate) fn check(&self, input: &Path) -> Result<(), CliError> {
         let same = |p: &Path| match (std::fs::canonicalize(p), std::fs::canonicalize(input)) {
             (Ok(a), Ok(b)) => a == b,
             _ => false,
         };
-        for (option, p) in [("--csv", self.csv), ("--plot", self.plot)] {
+        for (option, p) in [(self.csv_option, self.csv), ("--plot", self.plot)] {
             let Some(p) = p else { continue };
             if same(p) {
                 return Err(CliError::usage(format!(
@@ -70,7 +86,7 @@ impl Paths<'_> {
     }
 
     /// "wrote PATH" for each file written.
-    fn wrote(&self, text: &mut String, gap: &str) {
+    pub(crate) fn wrote(&self, text: &mut String, gap: &str) {
         for p in [self.csv, self.plot].into_iter().flatten() {
             let _ = writeln!(text, "{gap}wrote {}", p.display());
         }
@@ -86,10 +102,7 @@ pub fn run(
     precision: Precision,
 ) -> Result<Output, CliError> {
     let doc = Doc::load(path)?;
-    let paths = Paths {
-        csv: csv_path,
-        plot: plot_path,
-    };
+    let paths = Paths::new(csv_path, plot_path);
     paths.check(path)?;
     if doc.table("design")?.is_none() {
         return run_open_loop(&doc, paths);
@@ -100,7 +113,7 @@ pub fn run(
 
 /// The plant a run integrates: the design's discrete model, or the file's nonlinear plant
 /// between the samples.
-fn plant_of<'a>(
+pub(crate) fn plant_of<'a>(
     spec: &'a ModelSpec,
     sys: &'a StateSpace,
     ts: f64,
@@ -166,10 +179,7 @@ pub fn run_designed(
         .runtime
         .take()
         .ok_or_else(|| not_a_controller(designed.kind))?;
-    let paths = Paths {
-        csv: csv_path,
-        plot: plot_path,
-    };
+    let paths = Paths::new(csv_path, plot_path);
     match precision {
         Precision::F64 => run_with(doc, designed, ctrl, feedback, paths, progress, precision),
         Precision::F32 => {
@@ -195,8 +205,19 @@ fn run_with<C: Controller<f64> + Clone + Send + Sync>(
     let sys = &designed.model;
     let run = simulation::closed_loop(doc, &designed.spec, sys, ctrl.n_references(), feedback)?;
     let plant = plant_of(&designed.spec, sys, run.ts, run.integrator);
-    let (kept, bytes) =
-        run_closed_loop(doc, &designed, &run, &plant, ctrl.clone(), paths, progress)?;
+    let (kept, bytes, outcome) = run_closed_loop(
+        doc,
+        &designed,
+        &run,
+        &plant,
+        &mut ctrl.clone(),
+        paths,
+        progress,
+    )?;
+    if let Some(k) = outcome.diverged_at {
+        let what = "the state, output or control";
+        return Err(report::diverged(&doc.file, k, run.ts, what, paths.csv));
+    }
     let mc = match run.runs {
         1 => None,
         runs => Some(run_monte_carlo(doc, &run, &plant, &ctrl, runs, progress)?),
@@ -226,17 +247,18 @@ fn keep_trace(run: &ClosedLoopRun, bytes: u128, p: usize, paths: Paths) -> Keep 
 }
 
 /// The closed loop once: streamed to the CSV, kept or summed, plotted. The CSV is
-/// flushed before a divergence is reported, so the partial run is kept. What the run
-/// kept, and the bytes its whole trace takes.
-fn run_closed_loop<C: Controller<f64>>(
+/// flushed before the outcome is returned, so a run that stopped early is kept up to
+/// its last sample. What the run kept, the bytes its whole trace takes, and the outcome
+/// (the caller reports a stop).
+pub(crate) fn run_closed_loop<C: Controller<f64> + ?Sized>(
     doc: &Doc,
     designed: &Designed,
     run: &ClosedLoopRun,
     plant: &Plant,
-    mut ctrl: C,
+    ctrl: &mut C,
     paths: Paths,
     progress: bool,
-) -> Result<(Kept, u128), CliError> {
+) -> Result<(Kept, u128, Outcome), CliError> {
     let sys = &designed.model;
     let n_steps = run.scenario.n_steps;
     let dims = (run.np, sys.m(), sys.p(), run.nr);
@@ -244,10 +266,13 @@ fn run_closed_loop<C: Controller<f64>>(
     let bytes = tiller::signal::trace_bytes(dims, nxhat, n_steps);
     let keep = keep_trace(run, bytes, sys.p(), paths);
     let mut sinks = RunSinks::new(dims, nxhat, n_steps, keep, paths.csv)?;
+    if paths.flush_rows {
+        sinks.flush_each_row();
+    }
     let bar = (progress && n_steps >= LONG_RUN).then(|| progress_bar(n_steps as u64, "samples"));
     let outcome = simulate(
         plant,
-        &mut ctrl,
+        ctrl,
         &run.scenario,
         &mut Ticking::new(&mut sinks, bar.as_ref()),
     )
@@ -260,11 +285,7 @@ fn run_closed_loop<C: Controller<f64>>(
         let title = format!("{} ({} loop)", doc.file, designed.kind);
         report::write_plot(pp, tr, &labels(&title, sys, &designed.spec, tr.nxhat))?;
     }
-    if let Some(k) = outcome.diverged_at {
-        let what = "the state, output or control";
-        return Err(report::diverged(&doc.file, k, run.ts, what, paths.csv));
-    }
-    Ok((kept, bytes))
+    Ok((kept, bytes, outcome))
 }
 
 /// The plot's title, channel names and units, and the names of the `nxhat` estimated
@@ -338,7 +359,7 @@ fn run_monte_carlo<C: Controller<f64> + Clone + Send + Sync>(
 
 /// The closed loop's report: the design, the indices, step metrics or settling times when
 /// the run is a step or a regulation, the Monte-Carlo statistics.
-fn report_closed_loop(
+pub(crate) fn report_closed_loop(
     doc: &Doc,
     designed: &Designed,
     run: &ClosedLoopRun,

@@ -234,6 +234,13 @@ impl RunSinks {
         })
     }
 
+    /// Flushes the CSV after each row (a HIL or real-time log).
+    pub fn flush_each_row(&mut self) {
+        if let Some((w, _)) = &mut self.csv {
+            w.flush_each_row();
+        }
+    }
+
     /// Flushes the CSV; what the run kept.
     pub fn finish(self) -> Result<Kept, CliError> {
         if let Some((w, path)) = self.csv {

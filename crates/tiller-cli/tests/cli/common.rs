@@ -1,8 +1,10 @@
 //! Helpers shared by the CLI tests: running the binary, golden files, bad-input checks.
 
 use serde_json::Value;
+use std::os::fd::{FromRawFd, IntoRawFd};
 use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::process::{Child, Command, Output};
+use std::time::{Duration, Instant};
 
 pub fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
@@ -160,4 +162,109 @@ pub fn fails(name: &str, text: &str, args: &[&str], code: i32, want: &str) {
     assert_eq!(j.code, code);
     let v: Value = serde_json::from_str(&j.stdout).unwrap();
     assert!(v["error"].as_str().unwrap().contains(want));
+}
+
+/// The pty master with close-on-exec set (serialport's `pair` leaves it inheritable, and a
+/// child that inherits it would keep the pty up after this end hangs up): a CLOEXEC
+/// duplicate replaces the original descriptor.
+pub fn close_on_exec(master: serialport::TTYPort) -> serialport::TTYPort {
+    let fd = master.into_raw_fd();
+    // SAFETY: `fd` was just released by the TTYPort and is owned by nothing else.
+    let original = unsafe { std::fs::File::from_raw_fd(fd) };
+    let dup = original.try_clone().expect("F_DUPFD_CLOEXEC");
+    drop(original);
+    // SAFETY: the duplicate's descriptor is owned by `dup` alone and handed over here.
+    unsafe { serialport::TTYPort::from_raw_fd(dup.into_raw_fd()) }
+}
+
+/// The child's output once it exits, or a test failure (and the child killed) after
+/// `limit`: a stuck device must fail the test, never hang the suite.
+pub fn wait_at_most(mut child: Child, limit: Duration) -> Output {
+    let start = Instant::now();
+    while child.try_wait().expect("wait").is_none() {
+        if start.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("the process did not exit within {limit:?} of the hang-up");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.wait_with_output().expect("output")
+}
+
+/// Two programs' serial ports joined: two pty pairs whose masters a relay thread pair
+/// copies into each other, so a program on `ports.0` talks to one on `ports.1` as over a
+/// null-modem cable. Dropping it hangs both ports up.
+pub struct PtyRelay {
+    /// The two slaves' paths.
+    pub ports: (String, String),
+    keep: Vec<std::fs::File>,
+    stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    threads: Vec<std::thread::JoinHandle<()>>,
+}
+
+impl PtyRelay {
+    pub fn new() -> PtyRelay {
+        use serialport::SerialPort;
+        use std::sync::atomic::{AtomicBool, Ordering};
+        let stop = std::sync::Arc::new(AtomicBool::new(false));
+        let mut ends = Vec::new();
+        let mut keep = Vec::new();
+        let mut names = Vec::new();
+        for _ in 0..2 {
+            let (master, slave) = serialport::TTYPort::pair().expect("a pty pair");
+            let name = slave.name().expect("the slave's name");
+            // A plain handle keeps each pty up (raw, as pair() left it) until the
+            // programs open the slaves; it holds no lock and reads nothing.
+            keep.push(
+                std::fs::OpenOptions::new()
+                    .read(true)
+                    .write(true)
+                    .open(&name)
+                    .unwrap(),
+            );
+            drop(slave);
+            ends.push(close_on_exec(master));
+            names.push(name);
+        }
+        let mut threads = Vec::new();
+        for (from, to) in [(0, 1), (1, 0)] {
+            let mut src = ends[from].try_clone_native().unwrap();
+            let mut dst = ends[to].try_clone_native().unwrap();
+            src.set_timeout(Duration::from_millis(20)).unwrap();
+            let stop = stop.clone();
+            threads.push(std::thread::spawn(move || {
+                use std::io::{Read, Write};
+                let mut buf = [0u8; 4096];
+                while !stop.load(Ordering::SeqCst) {
+                    match src.read(&mut buf) {
+                        Ok(n) if n > 0 => {
+                            if dst.write_all(&buf[..n]).is_err() {
+                                break;
+                            }
+                        }
+                        // Timeouts, and EIO while no program holds the other slave.
+                        _ => std::thread::sleep(Duration::from_micros(200)),
+                    }
+                }
+            }));
+        }
+        drop(ends);
+        PtyRelay {
+            ports: (names[0].clone(), names[1].clone()),
+            keep,
+            stop,
+            threads,
+        }
+    }
+}
+
+impl Drop for PtyRelay {
+    fn drop(&mut self) {
+        self.stop.store(true, std::sync::atomic::Ordering::SeqCst);
+        for t in self.threads.drain(..) {
+            let _ = t.join();
+        }
+        self.keep.clear();
+    }
 }

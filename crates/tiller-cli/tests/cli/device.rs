@@ -2,11 +2,10 @@
 //! host on the other end: the run equals the in-process simulation of the same file's
 //! design; a missing or busy port is refused (exit 2); a hang-up ends it with exit 0.
 
-use crate::common::{root, tiller};
+use crate::common::{close_on_exec, root, tiller, wait_at_most};
 use serialport::SerialPort;
-use std::os::fd::{FromRawFd, IntoRawFd};
-use std::process::{Child, Command, Output, Stdio};
-use std::time::{Duration, Instant};
+use std::process::{Command, Stdio};
+use std::time::Duration;
 use tiller::sim::{Feedback, Profile, Scenario, Trace, simulate};
 use tiller_cli::cmd::design::design_doc;
 use tiller_cli::file::Doc;
@@ -112,32 +111,4 @@ fn the_device_command_refuses_a_missing_or_busy_port() {
         "{}",
         r.stderr
     );
-}
-
-/// The pty master with close-on-exec set (serialport's `pair` leaves it inheritable, and a
-/// child that inherits it would keep the pty up after this end hangs up): a CLOEXEC
-/// duplicate replaces the original descriptor.
-fn close_on_exec(master: serialport::TTYPort) -> serialport::TTYPort {
-    let fd = master.into_raw_fd();
-    // SAFETY: `fd` was just released by the TTYPort and is owned by nothing else.
-    let original = unsafe { std::fs::File::from_raw_fd(fd) };
-    let dup = original.try_clone().expect("F_DUPFD_CLOEXEC");
-    drop(original);
-    // SAFETY: the duplicate's descriptor is owned by `dup` alone and handed over here.
-    unsafe { serialport::TTYPort::from_raw_fd(dup.into_raw_fd()) }
-}
-
-/// The child's output once it exits, or a test failure (and the child killed) after
-/// `limit`: a stuck device must fail the test, never hang the suite.
-fn wait_at_most(mut child: Child, limit: Duration) -> Output {
-    let start = Instant::now();
-    while child.try_wait().expect("wait").is_none() {
-        if start.elapsed() > limit {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("the device process did not exit within {limit:?} of the hang-up");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    child.wait_with_output().expect("output")
 }

@@ -9,6 +9,7 @@ mod common;
 mod device;
 mod freq;
 mod golden;
+mod hil;
 mod ident;
 mod open_loop;
 mod sigma;

@@ -363,6 +363,7 @@ pub struct CsvWriter<W: std::io::Write> {
     yhat: Vec<f64>,
     row: String,
     err: Option<std::io::Error>,
+    flush_rows: bool,
 }
 
 impl<W: std::io::Write> CsvWriter<W> {
@@ -391,7 +392,14 @@ impl<W: std::io::Write> CsvWriter<W> {
             yhat: vec![0.0; if estimates { p } else { 0 }],
             row: String::new(),
             err: None,
+            flush_rows: false,
         })
+    }
+
+    /// Flushes each row as it is written: a log that is complete up to the last sample
+    /// whatever ends the process (a HIL or real-time run, slow next to the write).
+    pub fn flush_each_row(&mut self) {
+        self.flush_rows = true;
     }
 
     /// Flushes the rows and hands back the writer, or the first error met.
@@ -417,7 +425,11 @@ impl<W: std::io::Write> Sink for CsvWriter<W> {
             let _ = write!(self.row, ",{v}");
         }
         self.row.push('\n');
-        if let Err(e) = self.out.write_all(self.row.as_bytes()) {
+        let mut wrote = self.out.write_all(self.row.as_bytes());
+        if self.flush_rows && wrote.is_ok() {
+            wrote = self.out.flush();
+        }
+        if let Err(e) = wrote {
             self.err = Some(e);
         }
     }
