@@ -1,6 +1,7 @@
 //! The CLI's error: a one-line message and the exit status it maps to.
 
 use std::fmt;
+use tiller::export::ExportError;
 use tiller::{DesignError, IdentError, ModelError, RiccatiError, SimError};
 
 /// Exit status classes: 2 for bad input (files, keys, options), 1 for numerical failure.
@@ -137,5 +138,11 @@ impl LibraryError for DesignError {
 impl LibraryError for IdentError {
     fn is_input_error(&self) -> bool {
         IdentError::is_input_error(self)
+    }
+}
+
+impl LibraryError for ExportError {
+    fn is_input_error(&self) -> bool {
+        ExportError::is_input_error(self)
     }
 }

@@ -236,6 +236,26 @@ enum Command {
         #[arg(long = "type", default_value = "f64")]
         number_type: String,
     },
+    /// The file's designed controller as firmware source: a C99 header and source (no
+    /// malloc, no library calls) or a Rust module over tiller-core, whose step equals
+    /// `simulate --type T` bit for bit.
+    Export {
+        /// Experiment file with [model] (discrete) and a controller [design].
+        file: PathBuf,
+        /// c or rust.
+        #[arg(long)]
+        lang: String,
+        /// The number format: f64 or f32.
+        #[arg(long = "type", default_value = "f64")]
+        number_type: String,
+        /// The directory to write to (created if missing).
+        #[arg(long)]
+        out: PathBuf,
+        /// Name the files NAME.{h,c} (or NAME.rs) and the C identifiers NAME_ / NAME_ in
+        /// upper case instead of tiller_ / TILLER_.
+        #[arg(long)]
+        prefix: Option<String>,
+    },
     /// Lockstep hardware in the loop: the file's plant simulated here, its controller on
     /// the device behind --port (firmware or `tiller device`), one MEASURE/CONTROL round
     /// trip per sample; the log equals `simulate --csv` on a lossless link. Exit 0
@@ -459,6 +479,19 @@ fn run(cli: &Cli) -> Result<Output, CliError> {
             let precision = cmd::simulate::Precision::parse(number_type)?;
             cmd::device::run(file, port, *baud, precision)
         }
+        Command::Export {
+            file,
+            lang,
+            number_type,
+            out,
+            prefix,
+        } => cmd::export::run(&cmd::export::ExportArgs {
+            file,
+            lang,
+            precision: cmd::simulate::Precision::parse(number_type)?,
+            out,
+            prefix: prefix.as_deref(),
+        }),
         Command::Hil {
             file,
             link,

@@ -108,6 +108,16 @@ impl<R: Real, S: AsRef<[R]>> StateFeedbackBuf<R, S> {
             _r: core::marker::PhantomData,
         })
     }
+
+    /// (n, m).
+    pub fn dims(&self) -> (usize, usize) {
+        (self.n, self.m)
+    }
+
+    /// K, row-major m×n.
+    pub fn gain(&self) -> &[R] {
+        self.k.as_ref()
+    }
 }
 
 impl<R: Real, S: AsRef<[R]>> Controller<R> for StateFeedbackBuf<R, S> {

@@ -21,6 +21,7 @@
 //!   squares, output-error refinement, validation, FOPDT step fits;
 //! - [`metrics`]: step metrics (MATLAB's `stepinfo`), regulation settling, indices;
 //! - [`linalg`]: what faer lacks (expm, logm, sqrtm, Lyapunov/Sylvester, ordered Schur);
+//! - [`export`]: C99 and Rust source of a designed controller, for firmware;
 //! - [`rng`]: the seeded generator behind every noisy run; [`bench`]: the standard
 //!   workloads of `tiller bench`.
 //!
@@ -48,6 +49,7 @@ pub mod bench;
 pub mod design;
 pub mod discretize;
 pub mod error;
+pub mod export;
 pub mod ident;
 pub mod linalg;
 pub mod lti;

@@ -8,6 +8,7 @@ pub mod convert;
 pub mod decouple;
 pub mod design;
 pub mod device;
+pub mod export;
 pub mod freq;
 pub mod hil;
 pub mod ident;

@@ -7,6 +7,7 @@ mod bad_input;
 mod check;
 mod common;
 mod device;
+mod export;
 mod freq;
 mod golden;
 mod hil;
