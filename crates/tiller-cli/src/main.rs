@@ -235,6 +235,33 @@ enum Command {
         /// The controller's number format on the device and the wire: f64 or f32.
         #[arg(long = "type", default_value = "f64")]
         number_type: String,
+        /// controller (the file's controller, for `tiller hil`) or daq (a DAQ board around
+        /// the file's simulated plant, for `tiller run`).
+        #[arg(long, default_value = "controller")]
+        role: String,
+        /// With --role daq: record every CONTROL applied (k, u_0, ...) to this CSV.
+        #[arg(long)]
+        log: Option<PathBuf>,
+        /// With --role daq: samples per session (default t_final / Ts).
+        #[arg(long)]
+        samples: Option<usize>,
+    },
+    /// The real-time DAQ loop: the file's controller on this PC at Ts (monotonic clock,
+    /// always paced) against a DAQ board behind --port (ADC readings in, outputs out;
+    /// `tiller device --role daq` emulates one). Safe output on any stop. Exit 0
+    /// completed, 1 stopped by a link fault, 2 refused, 130 interrupted.
+    Run {
+        /// Experiment file with [model] (discrete), a controller [design], [simulation] and
+        /// optionally [daq].
+        file: PathBuf,
+        #[command(flatten)]
+        link: LinkArgs,
+        /// Write every sample to this CSV as it goes (flushed per row).
+        #[arg(long)]
+        log: Option<PathBuf>,
+        /// Stop after this many samples (default: t_final / Ts).
+        #[arg(long)]
+        samples: Option<usize>,
     },
     /// The file's designed controller as firmware source: a C99 header and source (no
     /// malloc, no library calls) or a Rust module over tiller-core, whose step equals
@@ -475,10 +502,46 @@ fn run(cli: &Cli) -> Result<Output, CliError> {
             port,
             baud,
             number_type,
+            role,
+            log,
+            samples,
         } => {
             let precision = cmd::simulate::Precision::parse(number_type)?;
-            cmd::device::run(file, port, *baud, precision)
+            match role.as_str() {
+                "controller" => {
+                    if log.is_some() || samples.is_some() {
+                        return Err(CliError::usage(
+                            "--log and --samples are for --role daq (a controller device serves until the host hangs up)",
+                        ));
+                    }
+                    cmd::device::run(file, port, *baud, precision)
+                }
+                "daq" => cmd::daq::serve_board(&cmd::daq::BoardArgs {
+                    file,
+                    port,
+                    baud: *baud,
+                    precision,
+                    log: log.as_deref(),
+                    samples: *samples,
+                }),
+                other => Err(CliError::usage(format!(
+                    "--role: \"{other}\" is not a role; use controller or daq"
+                ))),
+            }
         }
+        Command::Run {
+            file,
+            link,
+            log,
+            samples,
+        } => cmd::daq::run_loop(&cmd::hil::HilArgs {
+            file,
+            port: &link.port,
+            link: link.options(),
+            log: log.as_deref(),
+            realtime: true,
+            samples: *samples,
+        }),
         Command::Export {
             file,
             lang,

@@ -89,6 +89,11 @@ pub enum HilError {
         /// Its message.
         message: String,
     },
+    /// `tiller run` found a controller device, not a DAQ board (its HELLO has nr ≠ 0).
+    #[error(
+        "the device answered HELLO with nr={0}: it runs a controller (use `tiller hil`), not a DAQ board (nr=0)"
+    )]
+    NotDaq(u16),
     /// The frames would not fit the codec's buffer.
     #[error("a MEASURE of {0} values does not fit a {MAX_FRAME}-byte frame")]
     TooLarge(usize),
@@ -190,58 +195,16 @@ impl<L: Link> HilHost<L> {
         }
         let mut frames = FrameReader::new();
         let mut wire = vec![0u8; MAX_FRAME];
-        let start = Instant::now();
-        let mut seq = 0u16;
-        let mut sent = 0u64;
-        let hello = 'outer: loop {
-            if start.elapsed() >= opts.connect_timeout {
-                return Err(HilError::NoHello(opts.connect_timeout));
-            }
-            let n = encode_frame(MsgType::Hello, seq, &[], &mut wire).map_err(frame_bug)?;
-            seq = seq.wrapping_add(1);
-            link.send(&wire[..n])?;
-            sent += n as u64;
-            let deadline = Instant::now() + opts.hello_every;
-            while let Some((ty, p)) = frames.next(&mut link, deadline)? {
-                match ty {
-                    MsgType::Hello => {
-                        break 'outer Hello::read(&p).map_err(|_| HilError::Device {
-                            code: 0,
-                            message: format!("a HELLO answer of {} bytes, not 15", p.len()),
-                        })?;
-                    }
-                    MsgType::Error => {
-                        let (code, message) = read_error(&p).unwrap_or((0, "(unreadable)"));
-                        return Err(HilError::Device {
-                            code,
-                            message: message.to_string(),
-                        });
-                    }
-                    _ => {}
-                }
-            }
-        };
-        if (
-            usize::from(hello.ny),
-            usize::from(hello.nr),
-            usize::from(hello.nu),
-        ) != (ny, nr, nu)
-        {
-            return Err(HilError::Dimensions {
-                dny: hello.ny,
-                dnr: hello.nr,
-                dnu: hello.nu,
-                ny,
-                nr,
-                nu,
-            });
-        }
-        if (hello.ts - ts).abs() > 1e-9 * ts.abs().max(hello.ts.abs()) {
-            return Err(HilError::SampleTime {
-                device: hello.ts,
-                experiment: ts,
-            });
-        }
+        let (mut seq, mut sent) = (0u16, 0u64);
+        let hello = handshake(
+            &mut link,
+            &mut frames,
+            &mut wire,
+            &opts,
+            &mut seq,
+            &mut sent,
+        )?;
+        check_hello(&hello, (ny, nr, nu), ts)?;
         let stats = HilStats {
             frames_rejected: frames.rejected(),
             bytes_sent: sent,
@@ -328,7 +291,78 @@ impl<L: Link> HilHost<L> {
     }
 }
 
-fn closed(e: LinkError) -> StopReason {
+/// HELLO every `hello_every` until the device answers (or `connect_timeout`): its answer.
+/// An ERROR frame instead is the device's refusal.
+pub(crate) fn handshake<L: Link>(
+    link: &mut L,
+    frames: &mut FrameReader,
+    wire: &mut [u8],
+    opts: &HilOptions,
+    seq: &mut u16,
+    sent: &mut u64,
+) -> Result<Hello, HilError> {
+    let start = Instant::now();
+    loop {
+        if start.elapsed() >= opts.connect_timeout {
+            return Err(HilError::NoHello(opts.connect_timeout));
+        }
+        let n = encode_frame(MsgType::Hello, *seq, &[], wire).map_err(frame_bug)?;
+        *seq = seq.wrapping_add(1);
+        link.send(&wire[..n])?;
+        *sent += n as u64;
+        let deadline = Instant::now() + opts.hello_every;
+        while let Some((ty, p)) = frames.next(link, deadline)? {
+            match ty {
+                MsgType::Hello => {
+                    return Hello::read(&p).map_err(|_| HilError::Device {
+                        code: 0,
+                        message: format!("a HELLO answer of {} bytes, not 15", p.len()),
+                    });
+                }
+                MsgType::Error => {
+                    let (code, message) = read_error(&p).unwrap_or((0, "(unreadable)"));
+                    return Err(HilError::Device {
+                        code,
+                        message: message.to_string(),
+                    });
+                }
+                _ => {}
+            }
+        }
+    }
+}
+
+/// The device's sizes and sample time against the experiment's.
+pub(crate) fn check_hello(
+    hello: &Hello,
+    (ny, nr, nu): (usize, usize, usize),
+    ts: f64,
+) -> Result<(), HilError> {
+    if (
+        usize::from(hello.ny),
+        usize::from(hello.nr),
+        usize::from(hello.nu),
+    ) != (ny, nr, nu)
+    {
+        return Err(HilError::Dimensions {
+            dny: hello.ny,
+            dnr: hello.nr,
+            dnu: hello.nu,
+            ny,
+            nr,
+            nu,
+        });
+    }
+    if (hello.ts - ts).abs() > 1e-9 * ts.abs().max(hello.ts.abs()) {
+        return Err(HilError::SampleTime {
+            device: hello.ts,
+            experiment: ts,
+        });
+    }
+    Ok(())
+}
+
+pub(crate) fn closed(e: LinkError) -> StopReason {
     match e {
         LinkError::Timeout(_) => StopReason::Timeout,
         _ => StopReason::DeviceClosed,

@@ -1,13 +1,16 @@
 //! # tiller-hil
 //!
-//! Hardware in the loop: byte links to a device, the lockstep HIL host, the device
-//! emulator and (next) serial ports and the real-time DAQ loop. Built so far: the
-//! byte-link abstraction, an in-memory link and a connected in-process pair
-//! ([`duplex`]), the lockstep host ([`HilHost`], a `Controller` that tiller's simulator
-//! runs, so a lossless HIL run is the simulation bit for bit) and the device emulator
-//! ([`Device`]), both on tiller-core's frame codec (docs/protocol.md).
+//! Hardware in the loop, on tiller-core's frame codec (docs/protocol.md, docs/hil.md):
+//! byte links ([`Link`]: serial ports by path, in-process pairs from [`duplex`], fault
+//! injection), the lockstep host ([`HilHost`], a `Controller` that tiller's simulator
+//! runs, so a lossless HIL run is the simulation bit for bit), the device emulator
+//! ([`Device`]), the real-time DAQ loop ([`run_daq`] over a [`DaqHost`], paced by a
+//! [`Clock`]) and the DAQ board emulator ([`DaqBoard`], a simulated plant behind a
+//! link).
 
+mod board;
 mod channel;
+mod daq;
 mod device;
 mod faults;
 mod host;
@@ -15,7 +18,9 @@ mod pace;
 mod serial;
 mod signal;
 
+pub use board::{DaqBoard, SessionEnd};
 pub use channel::{ChannelLink, duplex};
+pub use daq::{DaqConfig, DaqHost, DaqLog, DaqOutcome, DaqRow, run_daq};
 pub use device::{Device, DeviceExit};
 pub use faults::{FaultCounts, Faults, FaultyLink};
 pub use host::{HilError, HilHost, HilOptions, HilStats, MAX_FRAME, StopReason, quantiles};

@@ -5,6 +5,7 @@ pub mod analyze;
 pub mod bench;
 pub mod check;
 pub mod convert;
+pub mod daq;
 pub mod decouple;
 pub mod design;
 pub mod device;

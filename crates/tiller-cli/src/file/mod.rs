@@ -8,9 +8,10 @@
 //! and `discretize`: [`ModelSpec`]), `lti` (state space, transfer functions), `plants`
 //! (physical plants), `noise` (`[model.noise]`), `scenario` (`[simulation]`: lengths,
 //! profiles, limits, integrators), `simulation` (`[simulation]` as a whole closed- or
-//! open-loop run), `design` (`[design]`: the kind and its weights), `limits` (the resource caps). Each turns file text into library values; the commands
+//! open-loop run), `design` (`[design]`: the kind and its weights), `limits` (the resource caps), `daq` (`[daq]`: the board of `tiller run`). Each turns file text into library values; the commands
 //! call the library with them.
 
+pub mod daq;
 pub mod design;
 mod doc;
 pub mod limits;

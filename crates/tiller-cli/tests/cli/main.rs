@@ -6,6 +6,7 @@
 mod bad_input;
 mod check;
 mod common;
+mod daq;
 mod device;
 mod export;
 mod freq;

@@ -73,8 +73,10 @@ impl Limits {
         Ok(())
     }
 
-    /// u ← the limited control, given the previous applied one.
-    pub(crate) fn apply(&self, u: &mut [f64], prev: &[f64], ts: f64) {
+    /// u ← the limited control, given the previous applied one and the sample time (the
+    /// simulator's order: [min, max], then the rate; a controller on hardware applies the
+    /// same limits with this).
+    pub fn apply(&self, u: &mut [f64], prev: &[f64], ts: f64) {
         for i in 0..u.len() {
             let mut v = u[i];
             if let Some(lo) = &self.min {
@@ -91,7 +93,8 @@ impl Limits {
         }
     }
 
-    pub(crate) fn is_none(&self) -> bool {
+    /// No limit at all.
+    pub fn is_none(&self) -> bool {
         self.min.is_none() && self.max.is_none() && self.rate.is_none()
     }
 }
