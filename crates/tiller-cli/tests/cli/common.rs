@@ -268,3 +268,88 @@ impl Drop for PtyRelay {
         self.keep.clear();
     }
 }
+
+/// A program on stdin/stdout behind a serial port: a pty pair whose master a relay thread
+/// pair joins to the child's pipes, so a program that opens `port` talks to the child as
+/// to a device on a serial line. Dropping it kills the child.
+pub struct PtyToChild {
+    /// The slave's path.
+    pub port: String,
+    child: Child,
+    keep: Option<std::fs::File>,
+    stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    threads: Vec<std::thread::JoinHandle<()>>,
+}
+
+impl PtyToChild {
+    pub fn spawn(program: &Path) -> PtyToChild {
+        use serialport::SerialPort;
+        use std::io::{Read, Write};
+        let (master, slave) = serialport::TTYPort::pair().expect("a pty pair");
+        let port = slave.name().expect("the slave's name");
+        let keep = std::fs::OpenOptions::new()
+            .read(true)
+            .write(true)
+            .open(&port)
+            .unwrap();
+        drop(slave);
+        let master = close_on_exec(master);
+        let mut child = Command::new(program)
+            .stdin(std::process::Stdio::piped())
+            .stdout(std::process::Stdio::piped())
+            .spawn()
+            .expect("the device program runs");
+        let mut to_child = child.stdin.take().unwrap();
+        let mut from_child = child.stdout.take().unwrap();
+        let mut rx = master.try_clone_native().unwrap();
+        let mut tx = master;
+        rx.set_timeout(Duration::from_millis(20)).unwrap();
+        let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let stop1 = stop.clone();
+        let t1 = std::thread::spawn(move || {
+            let mut buf = [0u8; 4096];
+            loop {
+                match rx.read(&mut buf) {
+                    Ok(n) if n > 0 => {
+                        if to_child.write_all(&buf[..n]).is_err() || to_child.flush().is_err() {
+                            break;
+                        }
+                    }
+                    Ok(_) => {}
+                    Err(e) if e.kind() == std::io::ErrorKind::TimedOut => {}
+                    Err(_) => std::thread::sleep(Duration::from_millis(1)),
+                }
+                if stop1.load(std::sync::atomic::Ordering::SeqCst) {
+                    break;
+                }
+            }
+        });
+        let t2 = std::thread::spawn(move || {
+            let mut buf = [0u8; 4096];
+            while let Ok(n) = from_child.read(&mut buf) {
+                if n == 0 || tx.write_all(&buf[..n]).is_err() {
+                    break;
+                }
+            }
+        });
+        PtyToChild {
+            port,
+            child,
+            keep: Some(keep),
+            stop,
+            threads: vec![t2, t1],
+        }
+    }
+}
+
+impl Drop for PtyToChild {
+    fn drop(&mut self) {
+        self.stop.store(true, std::sync::atomic::Ordering::SeqCst);
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+        self.keep = None;
+        for t in self.threads.drain(..) {
+            let _ = t.join();
+        }
+    }
+}

@@ -2,7 +2,8 @@
 //! -pedantic` and, driven with the measurements and references of `tiller simulate
 //! --type T --csv`, returns its controls bit for bit at every sample (so, closed on the
 //! plant, it runs the same trajectory); two prefixed controllers link into one program;
-//! the generated Rust module (checked in, compiled here) equals the simulation too.
+//! the generated Rust module (the embedded-Rust example's, checked in and compiled here)
+//! equals the simulation too.
 
 use crate::common::{root, tiller};
 use std::io::Write;
@@ -336,8 +337,9 @@ fn export_refusals_name_the_problem() {
     assert!(r.stderr.contains("give the model a ts"), "{}", r.stderr);
 }
 
+/// The module the embedded-Rust example uses, as `tiller export` wrote it.
 #[allow(dead_code)]
-#[path = "../data/export/usv_xg0_dlqt_f32.rs"]
+#[path = "../../../../firmware/embedded-rust/src/controller.rs"]
 mod generated;
 
 #[test]
@@ -351,13 +353,13 @@ fn the_rust_module_is_checked_in_and_is_the_simulation() {
         "--type",
         "f32",
         "--prefix",
-        "usv_xg0_dlqt_f32",
+        "controller",
         "--out",
         dir.to_str().unwrap(),
     ]);
     assert_eq!(r.code, 0, "{}", r.stderr);
-    let fresh = std::fs::read_to_string(dir.join("usv_xg0_dlqt_f32.rs")).unwrap();
-    let kept = root().join("crates/tiller-cli/tests/data/export/usv_xg0_dlqt_f32.rs");
+    let fresh = std::fs::read_to_string(dir.join("controller.rs")).unwrap();
+    let kept = root().join("firmware/embedded-rust/src/controller.rs");
     if std::env::var_os("UPDATE_GOLDEN").is_some() {
         std::fs::write(&kept, &fresh).unwrap();
     }

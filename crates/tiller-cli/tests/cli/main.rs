@@ -9,6 +9,7 @@ mod common;
 mod daq;
 mod device;
 mod export;
+mod firmware;
 mod freq;
 mod golden;
 mod hil;
