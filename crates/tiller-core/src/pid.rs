@@ -102,6 +102,16 @@ impl<R: Real> IncrementalPid<R> {
         self.q
     }
 
+    /// The coefficients, borrowed (what firmware export reads).
+    pub fn coefficients(&self) -> &[R; 3] {
+        &self.q
+    }
+
+    /// The output limits (u_min, u_max), if set.
+    pub fn limits(&self) -> Option<(R, R)> {
+        self.lo.zip(self.hi)
+    }
+
     /// New coefficients from the next sample on, keeping u(k−1) and the past errors
     /// (no bump in u).
     pub fn set_q(&mut self, q: [R; 3]) {

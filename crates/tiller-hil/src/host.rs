@@ -52,6 +52,12 @@ pub enum HilError {
     /// The link failed.
     #[error(transparent)]
     Link(#[from] LinkError),
+    /// The device answers in another protocol version.
+    #[error(
+        "the device speaks protocol version {0}; this tiller speaks version {v}",
+        v = tiller_core::frame::VERSION
+    )]
+    Version(u8),
     /// No HELLO answer came.
     #[error("the device did not answer HELLO within {0:?}")]
     NoHello(Duration),
@@ -311,6 +317,9 @@ pub(crate) fn handshake<L: Link>(
         link.send(&wire[..n])?;
         *sent += n as u64;
         let deadline = Instant::now() + opts.hello_every;
+        if let Some(v) = frames.foreign_version {
+            return Err(HilError::Version(v));
+        }
         while let Some((ty, p)) = frames.next(link, deadline)? {
             match ty {
                 MsgType::Hello => {
@@ -384,6 +393,8 @@ pub(crate) struct FrameReader {
     inbox: std::collections::VecDeque<u8>,
     /// Bytes read from the link so far.
     pub(crate) received: u64,
+    /// The protocol version of a frame rejected for its version, if one came.
+    pub(crate) foreign_version: Option<u8>,
 }
 
 impl FrameReader {
@@ -392,6 +403,7 @@ impl FrameReader {
             dec: Box::new(Decoder::new()),
             inbox: std::collections::VecDeque::new(),
             received: 0,
+            foreign_version: None,
         }
     }
 
@@ -410,8 +422,10 @@ impl FrameReader {
         let mut buf = [0u8; 256];
         loop {
             while let Some(b) = self.inbox.pop_front() {
-                if let Some(Ok(f)) = self.dec.push(b) {
-                    return Ok(Some((f.ty, f.payload.to_vec())));
+                match self.dec.push(b) {
+                    Some(Ok(f)) => return Ok(Some((f.ty, f.payload.to_vec()))),
+                    Some(Err(FrameError::Version(v))) => self.foreign_version = Some(v),
+                    _ => {}
                 }
             }
             let now = Instant::now();

@@ -272,3 +272,41 @@ fn an_f32_device_equals_the_f32_simulation_bit_for_bit() {
     drop(host);
     assert_eq!(device.join().unwrap().0, Ok(DeviceExit::Closed));
 }
+
+#[test]
+fn a_device_of_another_protocol_version_is_refused_naming_both() {
+    use tiller_core::frame::{Hello, cobs_encode, crc16};
+    use tiller_hil::Link;
+    let (host_end, mut dev_end) = duplex();
+    let dev = thread::spawn(move || {
+        // Whatever the host sends, answer once with a version-2 HELLO.
+        let mut buf = [0u8; 64];
+        let _ = dev_end.recv(&mut buf, Duration::from_secs(5));
+        let mut body = vec![2u8, 1, 0, 0];
+        let mut p = [0u8; 15];
+        let hello = Hello {
+            format: Format::F64,
+            ny: 2,
+            nr: 2,
+            nu: 2,
+            ts: 0.05,
+        };
+        let n = hello.write(&mut p).unwrap();
+        body.extend_from_slice(&p[..n]);
+        let crc = crc16(&body);
+        body.extend_from_slice(&crc.to_le_bytes());
+        let mut wire = vec![0u8; body.len() + 4];
+        let m = cobs_encode(&body, &mut wire).unwrap();
+        wire.truncate(m);
+        wire.push(0);
+        dev_end.send(&wire).unwrap();
+        thread::sleep(Duration::from_millis(300));
+    });
+    let err = HilHost::connect(host_end, (2, 2, 2), 0.05, fast()).unwrap_err();
+    assert!(matches!(err, HilError::Version(2)), "{err:?}");
+    assert_eq!(
+        err.to_string(),
+        "the device speaks protocol version 2; this tiller speaks version 1"
+    );
+    dev.join().unwrap();
+}

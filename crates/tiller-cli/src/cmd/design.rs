@@ -118,6 +118,9 @@ pub fn design_doc(doc: &Doc) -> Result<Designed, CliError> {
         .model
         .to_ss()
         .map_err(|e| CliError::at(&doc.file, "model", e))?;
+    if is_pid(doc)? {
+        return pid_design(doc, spec, sys);
+    }
     let (kind, design) = parse_design(doc, &spec, &sys)?;
     let rerr = |e| CliError::at(&doc.file, "design", e);
     let (items, reports, runtime, controller, runtime32) = match design {
@@ -141,6 +144,98 @@ pub fn design_doc(doc: &Doc) -> Result<Designed, CliError> {
         spec,
         controller,
         runtime32,
+    })
+}
+
+/// A PID file as one deployable controller (`simulate`, `device`, `hil`, `export`): the
+/// incremental PID (eq. 2.47) of its tuning at the q's sample time — for a rule tuning
+/// the PID row (the PI row for rules without one), for the damping tuning its PI — on the
+/// `[model]` sampled at that time (ZOH when it is continuous). The other tunings search or
+/// optimise (`tiller tune` reports them); they are refused here with the reason.
+fn pid_design(doc: &Doc, spec: ModelSpec, sys: StateSpace) -> Result<Designed, CliError> {
+    use crate::file::pid::{Method, Overrides, parse_pid};
+    let pid = parse_pid(doc, None, sys.ts(), Overrides::default())?;
+    let lib = |key: &str, e: tiller::DesignError| CliError::at(&doc.file, key, e);
+    let fopdt = || match pid.fopdt {
+        Some(f) => Ok(f),
+        None => design::fopdt_from_model(&sys, tiller::ident::StepFit::Tangent)
+            .map_err(|e| lib("model", e)),
+    };
+    let (gains, row) = match &pid.method {
+        Method::Rule(rule) => {
+            let t = design::tune_fopdt(*rule, &fopdt()?).map_err(|e| lib("design.fopdt", e))?;
+            match (t.pid, t.pi) {
+                (Some(g), _) => (g, "pid"),
+                (None, Some(g)) => (g, "pi"),
+                (None, None) => {
+                    return Err(doc.err(
+                        "design.tuning",
+                        format!("the {} rule gives no PI or PID controller", pid.name),
+                    ));
+                }
+            }
+        }
+        Method::Damping { overshoot, ti } => {
+            let f = fopdt()?;
+            let d =
+                design::damping_pi(f.k, f.tau, *overshoot, *ti).map_err(|e| lib("design", e))?;
+            (d.pi, "pi")
+        }
+        _ => {
+            return Err(doc.err(
+                "design.tuning",
+                format!(
+                    "a \"{}\" tuning searches for its controller (`tiller tune`); the PID a device runs comes from a rule tuning or the damping PI",
+                    pid.name
+                ),
+            ));
+        }
+    };
+    let ts = pid.ts.ok_or_else(|| {
+        doc.err(
+            "design.ts",
+            "missing: the PID runs at a sample time (a discrete [model], or [design] ts)",
+        )
+    })?;
+    let sys = match sys.ts() {
+        Some(_) => sys,
+        None => tiller::discretize::c2d(&sys, ts, tiller::discretize::Method::Zoh)
+            .map_err(|e| CliError::at(&doc.file, "model", e))?,
+    };
+    let q = gains.q(ts).map_err(|e| lib("design.ts", e))?;
+    let rt = gains
+        .incremental_in::<f64>(ts)
+        .map_err(|e| lib("design.ts", e))?;
+    let rt32 = gains
+        .incremental_in::<f32>(ts)
+        .map_err(|e| lib("design.ts", e))?;
+    let g = |v: Option<f64>| v.unwrap_or(f64::NAN);
+    let items = vec![
+        Item::Mat(
+            "gains",
+            if row == "pid" {
+                "Kc, Ti (s), Td (s) of the rule's PID"
+            } else {
+                "Kc, Ti (s), Td (s) of the PI (no Td: NaN)"
+            },
+            tiller::linalg::from_rows(&[vec![gains.kc, g(gains.ti), g(gains.td)]])
+                .expect("one row"),
+        ),
+        Item::Mat(
+            "q",
+            "q0, q1, q2 (u(k) = u(k-1) + q0 e(k) + q1 e(k-1) + q2 e(k-2))",
+            tiller::linalg::from_rows(&[q.to_vec()]).expect("one row"),
+        ),
+    ];
+    Ok(Designed {
+        kind: "pid",
+        items,
+        reports: vec![],
+        runtime: Some((rt.into(), Feedback::Output)),
+        model: sys,
+        spec,
+        controller: None,
+        runtime32: Some(rt32.into()),
     })
 }
 

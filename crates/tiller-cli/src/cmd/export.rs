@@ -12,7 +12,7 @@ use tiller::design::Runtime;
 use tiller::export::{ExportReal, c_source, rust_source};
 
 /// The kinds that have a control law to export.
-const EXPORTABLE: &str = "dlqr/lqr (state feedback), lqg, dlqt-i, lqi";
+const EXPORTABLE: &str = "dlqr/lqr (state feedback), lqg, dlqt-i, lqi, pid";
 
 /// What `tiller export` was asked.
 pub struct ExportArgs<'a> {
@@ -45,11 +45,6 @@ pub fn run(a: &ExportArgs) -> Result<Output, CliError> {
             format!("a \"{kind}\" design {why}; the kinds that export are {EXPORTABLE}"),
         )
     };
-    if kind == "pid" {
-        return Err(refuse(
-            "is a set of tunings (`tiller tune`), not yet one exportable controller",
-        ));
-    }
     let ts = designed.model.ts().ok_or_else(|| {
         doc.err(
             "model",

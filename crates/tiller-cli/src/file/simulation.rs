@@ -87,6 +87,9 @@ pub fn closed_loop(
     nr: usize,
     feedback: Feedback,
 ) -> Result<ClosedLoopRun, CliError> {
+    if crate::cmd::design::is_pid(doc)? {
+        return pid_step(doc, sys);
+    }
     let t = simulation_table(doc, "missing: the file needs a [simulation] table")?;
     if t.has("inputs") || t.has("inputs_csv") {
         return Err(t.err(
@@ -186,6 +189,52 @@ pub fn closed_loop(
         step,
         np,
         nr,
+    })
+}
+
+/// The closed loop of a PID file: a unit step of the reference from rest over
+/// `[simulation] t_final` (the tuning's evaluation length, default 30 s), at the PID's
+/// sample time. A PID file's `[simulation]` holds only its evaluation keys (`ts`,
+/// `t_final`), which `tiller tune` reads.
+fn pid_step(doc: &Doc, sys: &StateSpace) -> Result<ClosedLoopRun, CliError> {
+    let t_final = match doc.table("simulation")? {
+        Some(st) => Table::new(doc, "simulation", st).number("t_final")?,
+        None => None,
+    }
+    .unwrap_or(30.0);
+    let ts = sys
+        .ts()
+        .ok_or_else(|| doc.err("model", "the PID loop runs a discrete model"))?;
+    let n_steps = (t_final / ts).round();
+    let cap = super::limits::MAX_SAMPLES;
+    if !(1.0..=cap).contains(&n_steps) {
+        return Err(doc.err(
+            "simulation.t_final",
+            format!("{t_final} s at Ts = {ts} s is not a run of 1 to {cap:e} samples"),
+        ));
+    }
+    let scenario = Scenario {
+        feedback: Feedback::Output,
+        x0: vec![],
+        refs: tiller::signal::Profile::steps(vec![(0.0, vec![1.0])], 1)
+            .map_err(|e| CliError::at(&doc.file, "simulation", e))?,
+        n_steps: n_steps as usize,
+        noise: None,
+        limits: tiller::sim::Limits::none(),
+        disturbances: tiller::signal::Profile::steps(vec![], sys.m())
+            .map_err(|e| CliError::at(&doc.file, "simulation", e))?,
+    };
+    Ok(ClosedLoopRun {
+        scenario,
+        ts,
+        integrator: Integrator::Rk4 { substeps: 10 },
+        noisy: false,
+        seed: 1,
+        runs: 1,
+        band: 0.02,
+        step: StepInfoOptions::default(),
+        np: sys.n(),
+        nr: 1,
     })
 }
 

@@ -200,6 +200,8 @@ pub struct PtyRelay {
     pub ports: (String, String),
     keep: Vec<std::fs::File>,
     stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    /// Bytes relayed so far, both ways.
+    moved: std::sync::Arc<std::sync::atomic::AtomicU64>,
     threads: Vec<std::thread::JoinHandle<()>>,
 }
 
@@ -228,11 +230,13 @@ impl PtyRelay {
             names.push(name);
         }
         let mut threads = Vec::new();
+        let moved = std::sync::Arc::new(std::sync::atomic::AtomicU64::new(0));
         for (from, to) in [(0, 1), (1, 0)] {
             let mut src = ends[from].try_clone_native().unwrap();
             let mut dst = ends[to].try_clone_native().unwrap();
             src.set_timeout(Duration::from_millis(20)).unwrap();
             let stop = stop.clone();
+            let moved = moved.clone();
             threads.push(std::thread::spawn(move || {
                 use std::io::{Read, Write};
                 let mut buf = [0u8; 4096];
@@ -242,6 +246,7 @@ impl PtyRelay {
                             if dst.write_all(&buf[..n]).is_err() {
                                 break;
                             }
+                            moved.fetch_add(n as u64, Ordering::SeqCst);
                         }
                         // Timeouts, and EIO while no program holds the other slave.
                         _ => std::thread::sleep(Duration::from_micros(200)),
@@ -254,14 +259,28 @@ impl PtyRelay {
             ports: (names[0].clone(), names[1].clone()),
             keep,
             stop,
+            moved,
             threads,
         }
     }
 }
 
 impl Drop for PtyRelay {
+    /// Hangs up once the line has been quiet for 100 ms (at most 3 s): what a program
+    /// wrote just before it exited still reaches the other end.
     fn drop(&mut self) {
-        self.stop.store(true, std::sync::atomic::Ordering::SeqCst);
+        use std::sync::atomic::Ordering;
+        let start = Instant::now();
+        let mut seen = self.moved.load(Ordering::SeqCst);
+        while start.elapsed() < Duration::from_secs(3) {
+            std::thread::sleep(Duration::from_millis(100));
+            let now = self.moved.load(Ordering::SeqCst);
+            if now == seen {
+                break;
+            }
+            seen = now;
+        }
+        self.stop.store(true, Ordering::SeqCst);
         for t in self.threads.drain(..) {
             let _ = t.join();
         }

@@ -226,6 +226,9 @@ fn exported_c_is_the_simulation_bit_for_bit() {
         c_equals_simulate("examples/usv_xg0_dlqt.toml", ty, true);
         c_equals_simulate("examples/usv_xg0_dlqr.toml", ty, true);
         c_equals_simulate("examples/usv_full_dlqt.toml", ty, true);
+        // The bench's Ziegler-Nichols PID (the case file's tuning, no [simulation]: a unit
+        // step over 30 s).
+        c_equals_simulate("examples/bench_pid.toml", ty, false);
         // Five states: the dot products' four partial sums and their remainder.
         c_equals_simulate(
             "crates/tiller-cli/tests/data/dlqr_five_states.toml",
@@ -299,7 +302,7 @@ fn export_refusals_name_the_problem() {
     assert!(
         r.stderr.contains("estimator without a control law")
             && r.stderr
-                .contains("dlqr/lqr (state feedback), lqg, dlqt-i, lqi"),
+                .contains("dlqr/lqr (state feedback), lqg, dlqt-i, lqi, pid"),
         "{}",
         r.stderr
     );
@@ -335,6 +338,20 @@ fn export_refusals_name_the_problem() {
     ]);
     assert_eq!(r.code, 2);
     assert!(r.stderr.contains("give the model a ts"), "{}", r.stderr);
+    // A PID whose tuning is a search has no one controller to deploy; a rule tuning on a
+    // continuous model needs the sample time the PID runs at.
+    for (file, says) in [
+        ("loopshape_third_order.toml", "searches for its controller"),
+        (
+            "pid_from_model.toml",
+            "design.ts: missing: the PID runs at a sample time",
+        ),
+    ] {
+        let path = format!("crates/tiller-cli/tests/data/{file}");
+        let r = tiller(&["export", &path, "--lang", "c", "--out", out]);
+        assert_eq!(r.code, 2, "{file}");
+        assert!(r.stderr.contains(says), "{file}: {}", r.stderr);
+    }
 }
 
 /// The module the embedded-Rust example uses, as `tiller export` wrote it.

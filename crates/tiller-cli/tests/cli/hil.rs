@@ -107,6 +107,11 @@ fn hil_against_the_device_process_is_the_simulation_f64_helicopter() {
 }
 
 #[test]
+fn hil_against_the_device_process_is_the_simulation_pid_bench() {
+    hil_equals_simulate("examples/bench_pid.toml", "f32", 3000);
+}
+
+#[test]
 fn hil_against_the_device_process_is_the_simulation_f32_usv() {
     hil_equals_simulate("examples/usv_xg0_dlqt.toml", "f32", 400);
 }

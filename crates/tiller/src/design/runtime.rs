@@ -28,6 +28,8 @@ pub enum Runtime<R: Real = f64> {
     Dlqti(tiller_core::Dlqti<R, Vec<R>>),
     /// MATLAB's LQI.
     Lqi(tiller_core::Lqi<R, Vec<R>>),
+    /// The incremental PID of a PID tuning (the bench thesis's eq. 2.47).
+    Pid(tiller_core::IncrementalPid<R>),
 }
 
 macro_rules! each {
@@ -37,6 +39,7 @@ macro_rules! each {
             Runtime::Lqg($c) => $e,
             Runtime::Dlqti($c) => $e,
             Runtime::Lqi($c) => $e,
+            Runtime::Pid($c) => $e,
         }
     };
 }
@@ -49,6 +52,7 @@ impl<R: Real> Runtime<R> {
             Runtime::Lqg(_) => "lqg",
             Runtime::Dlqti(_) => "dlqt-i",
             Runtime::Lqi(_) => "lqi",
+            Runtime::Pid(_) => "pid",
         }
     }
 }
@@ -100,6 +104,11 @@ impl<R: Real> From<tiller_core::Lqg<R, Vec<R>>> for Runtime<R> {
 impl<R: Real> From<tiller_core::Dlqti<R, Vec<R>>> for Runtime<R> {
     fn from(c: tiller_core::Dlqti<R, Vec<R>>) -> Runtime<R> {
         Runtime::Dlqti(c)
+    }
+}
+impl<R: Real> From<tiller_core::IncrementalPid<R>> for Runtime<R> {
+    fn from(c: tiller_core::IncrementalPid<R>) -> Runtime<R> {
+        Runtime::Pid(c)
     }
 }
 impl<R: Real> From<tiller_core::Lqi<R, Vec<R>>> for Runtime<R> {

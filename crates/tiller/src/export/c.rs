@@ -66,6 +66,8 @@ fn state_members<R: ExportReal>(rt: &Runtime<R>) -> Vec<(&'static str, usize)> {
             let (_, _, p) = c.dims();
             vec![("xi", p)]
         }
+        // e(k−1), e(k−2) and u(k−1).
+        Runtime::Pid(_) => vec![("e", 2), ("u1", 1)],
     }
 }
 
@@ -146,6 +148,9 @@ fn convention<R: ExportReal>(rt: &Runtime<R>) -> &'static str {
         }
         Runtime::Lqi(_) => {
             "LQI: u = -Kx x - Ki xi, xi(k+1) = xi(k) + h (r(k) - C x(k) - D u(k)); y is the state x."
+        }
+        Runtime::Pid(_) => {
+            "Incremental PID (eq. 2.47): u(k) = u(k-1) + q0 e(k) + q1 e(k-1) + q2 e(k-2), e = r - y."
         }
     }
 }
@@ -231,6 +236,7 @@ fn source<R: ExportReal>(parts: &Parts<R>, rt: &Runtime<R>, stem: &str, id: &str
     }
     let (uses_dot, uses_gemv) = match rt {
         Runtime::Lqg(_) => (false, true),
+        Runtime::Pid(_) => (false, false),
         _ => (true, false),
     };
     let uses_flush = !matches!(rt, Runtime::StateFeedback(_));
@@ -327,6 +333,26 @@ fn step_body<R: ExportReal>(rt: &Runtime<R>, id: &str) -> String {
     for (j = 0; j < {n}; j++) {{
         c->xprev[j] = ID_flush(y[j]);
     }}
+"
+            )
+        }
+        Runtime::Pid(c) => {
+            let clamp = match c.limits() {
+                None => String::new(),
+                Some((lo, hi)) => format!(
+                    "    v = v < {lo} ? {lo} : (v > {hi} ? {hi} : v);\n",
+                    lo = lo.literal(false),
+                    hi = hi.literal(false)
+                ),
+            };
+            format!(
+                "    ID_real_t e = r[0] - y[0];
+    ID_real_t v = c->u1[0] + ID_q[0] * e + ID_q[1] * c->e[0] + ID_q[2] * c->e[1];
+{clamp}    v = ID_flush(v);
+    c->e[1] = c->e[0];
+    c->e[0] = e;
+    c->u1[0] = v;
+    u[0] = v;
 "
             )
         }

@@ -149,6 +149,10 @@ pub(crate) fn parts<R: ExportReal>(rt: &Runtime<R>, ts: f64) -> Result<Parts<'_,
                 },
             ]
         }
+        Runtime::Pid(c) => vec![Block {
+            name: "q",
+            values: c.coefficients(),
+        }],
         Runtime::Lqi(c) => {
             let ([kx, ki, cm, d], _) = c.blocks();
             vec![

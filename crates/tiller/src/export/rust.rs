@@ -44,6 +44,18 @@ pub fn rust_source<R: ExportReal>(rt: &Runtime<R>, ts: f64) -> Result<String, Ex
                 format!("tiller_core::Lqi::from_storage({n}, {m}, {pp}, STORAGE)"),
             )
         }
+        Runtime::Pid(c) => (
+            format!("tiller_core::IncrementalPid<{t}>"),
+            &c.coefficients()[..],
+            match c.limits() {
+                None => "Some(tiller_core::IncrementalPid::new(STORAGE))".to_string(),
+                Some((lo, hi)) => format!(
+                    "tiller_core::IncrementalPid::new(STORAGE).with_limits({}, {})",
+                    lo.literal(true),
+                    hi.literal(true)
+                ),
+            },
+        ),
     };
     let mut s = String::new();
     let _ = writeln!(

@@ -119,7 +119,18 @@ impl PidGains {
     /// # Ok::<(), tiller::DesignError>(())
     /// ```
     pub fn incremental(&self, ts: f64) -> Result<tiller_core::IncrementalPid<f64>> {
-        Ok(tiller_core::IncrementalPid::new(self.q(ts)?))
+        self.incremental_in(ts)
+    }
+
+    /// [`PidGains::incremental`] in `R` (f32 for a single-precision device): the q's
+    /// formed in f64, then rounded once.
+    pub fn incremental_in<R: tiller_core::Real>(
+        &self,
+        ts: f64,
+    ) -> Result<tiller_core::IncrementalPid<R>> {
+        Ok(tiller_core::IncrementalPid::new(
+            self.q(ts)?.map(R::from_f64),
+        ))
     }
 
     /// The positional runtime [`tiller_core::Pid`] of this tuning at sample time `ts`,
