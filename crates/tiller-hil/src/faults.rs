@@ -1,5 +1,6 @@
 //! A fault-injecting wrapper around any [`Link`], for tests of the host's and the
-//! device's fault handling: lost frames, corrupted bytes, and a device that disappears.
+//! device's fault handling: lost frames, corrupted bytes, late frames, and a device that
+//! disappears.
 
 use crate::{Link, LinkError};
 use std::time::Duration;
@@ -16,6 +17,9 @@ pub struct Faults {
     pub skip: usize,
     /// After this many sends the link is closed, both ways (the board unplugged).
     pub close_after: Option<usize>,
+    /// Hold every `n`-th send back for the duration before it goes out (a slow device,
+    /// a congested USB bridge): `(n, delay)`.
+    pub delay_every: Option<(usize, Duration)>,
 }
 
 /// What a [`FaultyLink`] did.
@@ -27,6 +31,8 @@ pub struct FaultCounts {
     pub dropped: usize,
     /// Sends corrupted.
     pub corrupted: usize,
+    /// Sends delayed.
+    pub delayed: usize,
 }
 
 /// `inner` with [`Faults`] injected on what this end sends.
@@ -72,6 +78,12 @@ impl<L: Link> Link for FaultyLink<L> {
             ));
         }
         self.counts.sent += 1;
+        if let Some((n, d)) = self.faults.delay_every
+            && self.hits(Some(n))
+        {
+            self.counts.delayed += 1;
+            std::thread::sleep(d);
+        }
         if self.hits(self.faults.drop_every) {
             self.counts.dropped += 1;
             return Ok(());

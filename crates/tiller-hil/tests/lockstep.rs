@@ -310,3 +310,83 @@ fn a_device_of_another_protocol_version_is_refused_naming_both() {
     );
     dev.join().unwrap();
 }
+
+#[test]
+fn late_replies_are_retried_dropped_as_duplicates_and_the_run_still_equals_the_simulation() {
+    let (sys, d, sc) = heli();
+    let sc = Scenario { n_steps: 120, ..sc };
+    let mut want = trace(&sys, &sc, 2);
+    simulate(&sys, &mut d.runtime(), &sc, &mut want).unwrap();
+    let (host_end, dev_end) = duplex();
+    // Every 25th CONTROL goes out 60 ms late: after the host's 40 ms timeout.
+    let faults = Faults {
+        delay_every: Some((25, Duration::from_millis(60))),
+        skip: 1,
+        ..Faults::default()
+    };
+    let device = spawn_device(d.runtime(), Format::F64, 0.05, dev_end, faults);
+    let opts = HilOptions {
+        timeout: Duration::from_millis(40),
+        ..HilOptions::default()
+    };
+    let mut host = HilHost::connect(host_end, (2, 2, 2), 0.05, opts).unwrap();
+    let mut got = trace(&sys, &sc, 2);
+    simulate(&sys, &mut host, &sc, &mut got).unwrap();
+    assert_eq!(host.stop_reason(), None);
+    assert!(bits(&got) == bits(&want), "a late reply changed the run");
+    let stats = host.stats().clone();
+    assert!(stats.retries >= 4, "{stats:?}");
+    assert!(stats.duplicates >= 3, "{stats:?}");
+    drop(host);
+    let (_, steps, counts) = device.join().unwrap();
+    assert!(counts.delayed >= 4, "{counts:?}");
+    assert_eq!(steps, 120, "a retried sample is not stepped twice");
+}
+
+/// A controller that returns NaN from sample `at` on.
+#[derive(Clone)]
+struct NanAt {
+    at: u32,
+    k: u32,
+}
+impl tiller_core::Controller<f64> for NanAt {
+    fn n_measurements(&self) -> usize {
+        2
+    }
+    fn n_references(&self) -> usize {
+        2
+    }
+    fn n_controls(&self) -> usize {
+        2
+    }
+    fn step(&mut self, _y: &[f64], _r: &[f64], u: &mut [f64]) {
+        let v = if self.k >= self.at { f64::NAN } else { 0.1 };
+        u.iter_mut().for_each(|x| *x = v);
+        self.k += 1;
+    }
+    fn reset(&mut self) {
+        self.k = 0;
+    }
+}
+
+#[test]
+fn a_nan_control_stops_the_run_at_its_sample_without_a_row() {
+    let (sys, _, sc) = heli();
+    let (host_end, dev_end) = duplex();
+    let device = spawn_device(
+        NanAt { at: 50, k: 0 },
+        Format::F64,
+        0.05,
+        dev_end,
+        Faults::default(),
+    );
+    let mut host = HilHost::connect(host_end, (2, 2, 2), 0.05, fast()).unwrap();
+    let mut got = trace(&sys, &sc, 2);
+    let out = simulate(&sys, &mut host, &sc, &mut got).unwrap();
+    assert_eq!(host.stop_reason(), Some(StopReason::NanControl));
+    assert_eq!(out.diverged_at, Some(50));
+    assert_eq!(got.len(), 50, "no row for the NaN sample");
+    assert!(got.u.iter().all(|v| v.is_finite()));
+    drop(host);
+    let _ = device.join().unwrap();
+}

@@ -245,6 +245,25 @@ fn hil_refusals_exit_2_with_the_report() {
     ]);
     assert_eq!(r.code, 2);
     assert!(r.stderr.contains("--timeout-ms"), "{}", r.stderr);
+    // A baud rate the port refuses.
+    let (_master, slave) = serialport::TTYPort::pair().unwrap();
+    let path = slave.name().unwrap();
+    drop(slave);
+    let r = tiller(&[
+        "hil",
+        "examples/helicopter_lqg.toml",
+        "--port",
+        &path,
+        "--baud",
+        "0",
+    ]);
+    assert_eq!(r.code, 2);
+    assert!(
+        r.stderr
+            .contains("the baud rate must be a positive integer"),
+        "{}",
+        r.stderr
+    );
     let r = tiller(&[
         "hil",
         "crates/tiller-cli/tests/data/kalman_helicopter.toml",
