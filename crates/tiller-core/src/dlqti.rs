@@ -75,35 +75,6 @@ impl<R: Real, S: AsRef<[R]> + AsMut<[R]>> Dlqti<R, S> {
         Ok(())
     }
 
-    /// A runtime over a buffer taken as it is (a [`Self::storage`] copy: the gains kept,
-    /// the memory reset); `None` when `buf` has the wrong length.
-    pub fn from_storage(n: usize, m: usize, p: usize, buf: S) -> Option<Self> {
-        if buf.as_ref().len() != Self::storage_len(n, m, p) {
-            return None;
-        }
-        let mut c = Dlqti {
-            n,
-            m,
-            p,
-            buf,
-            _r: core::marker::PhantomData,
-        };
-        c.reset();
-        Some(c)
-    }
-
-    /// The whole buffer: the parameters as loaded (rounded to `R`) and the state. With
-    /// [`Self::from_storage`] it is how generated firmware embeds a designed controller
-    /// as one constant array (`tiller export --lang rust`).
-    pub fn storage(&self) -> &[R] {
-        self.buf.as_ref()
-    }
-
-    /// (n, m, p).
-    pub fn dims(&self) -> (usize, usize, usize) {
-        (self.n, self.m, self.p)
-    }
-
     /// K₁ (m×n), K₂ (m×p) and C (p×n), row-major, as loaded.
     pub fn blocks(&self) -> [&[R]; 3] {
         let lay = layout(self.n, self.m, self.p);
@@ -111,6 +82,8 @@ impl<R: Real, S: AsRef<[R]> + AsMut<[R]>> Dlqti<R, S> {
         [K1, K2, C].map(|i| &b[lay.start[i]..lay.start[i + 1]])
     }
 }
+
+crate::layout::storage_accessors!(Dlqti, n);
 
 impl<R: Real, S: AsRef<[R]> + AsMut<[R]>> Controller<R> for Dlqti<R, S> {
     fn n_measurements(&self) -> usize {

@@ -323,6 +323,45 @@ fn panel<R: crate::Real, const B: usize, const G: usize>(
     join(&s, y);
 }
 
+/// `from_storage`, `storage` and `dims` of a runtime over a flat buffer (fields: the
+/// first size `$n`, then `m`, `p`, `buf`, `_r`; a `storage_len` and a `reset` that clears
+/// only the state): what firmware export reads and rebuilds.
+macro_rules! storage_accessors {
+    ($t:ident, $n:ident) => {
+        impl<R: Real, S: AsRef<[R]> + AsMut<[R]>> $t<R, S> {
+            /// A runtime over a buffer taken as it is (a [`Self::storage`] copy: the
+            /// parameters kept, the state reset); `None` when `buf` has the wrong length.
+            pub fn from_storage($n: usize, m: usize, p: usize, buf: S) -> Option<Self> {
+                if buf.as_ref().len() != Self::storage_len($n, m, p) {
+                    return None;
+                }
+                let mut c = $t {
+                    $n,
+                    m,
+                    p,
+                    buf,
+                    _r: core::marker::PhantomData,
+                };
+                c.reset();
+                Some(c)
+            }
+
+            /// The whole buffer: the parameters as loaded (rounded to `R`) and the state.
+            /// With [`Self::from_storage`] it is how generated firmware embeds a designed
+            /// controller as one constant array (`tiller export --lang rust`).
+            pub fn storage(&self) -> &[R] {
+                self.buf.as_ref()
+            }
+
+            /// The sizes (first size, m, p) the runtime was built for.
+            pub fn dims(&self) -> (usize, usize, usize) {
+                (self.$n, self.m, self.p)
+            }
+        }
+    };
+}
+pub(crate) use storage_accessors;
+
 /// Copies f64 values into a block, converting.
 pub(crate) fn load<R: crate::Real>(dst: &mut [R], src: &[f64]) -> bool {
     if dst.len() != src.len() {

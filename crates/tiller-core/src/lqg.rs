@@ -158,35 +158,6 @@ impl<R: Real, S: AsRef<[R]> + AsMut<[R]>> Lqg<R, S> {
         Ok(())
     }
 
-    /// A runtime over a buffer taken as it is (a [`Self::storage`] copy: the parameters
-    /// kept, the state reset); `None` when `buf` has the wrong length.
-    pub fn from_storage(na: usize, m: usize, p: usize, buf: S) -> Option<Self> {
-        if buf.as_ref().len() != Self::storage_len(na, m, p) {
-            return None;
-        }
-        let mut c = Lqg {
-            na,
-            m,
-            p,
-            buf,
-            _r: core::marker::PhantomData,
-        };
-        c.reset();
-        Some(c)
-    }
-
-    /// The whole buffer: the parameters as loaded (rounded to `R`) and the state. With
-    /// [`Self::from_storage`] it is how generated firmware embeds a designed controller
-    /// as one constant array (`tiller export --lang rust`).
-    pub fn storage(&self) -> &[R] {
-        self.buf.as_ref()
-    }
-
-    /// (n_a, m, p).
-    pub fn dims(&self) -> (usize, usize, usize) {
-        (self.na, self.m, self.p)
-    }
-
     /// M of the module docs, (n_a + m) × (n_a + 2p) column-major, as loaded.
     pub fn matrix(&self) -> &[R] {
         let lay = layout(self.na, self.m, self.p);
@@ -205,6 +176,8 @@ impl<R: Real, S: AsRef<[R]> + AsMut<[R]>> Lqg<R, S> {
         &self.buf.as_ref()[lay.start[S_]..lay.start[S_] + self.na]
     }
 }
+
+crate::layout::storage_accessors!(Lqg, na);
 
 impl<R: Real, S: AsRef<[R]> + AsMut<[R]>> Controller<R> for Lqg<R, S> {
     fn n_measurements(&self) -> usize {

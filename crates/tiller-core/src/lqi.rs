@@ -89,35 +89,6 @@ impl<R: Real, S: AsRef<[R]> + AsMut<[R]>> Lqi<R, S> {
         Ok(())
     }
 
-    /// A runtime over a buffer taken as it is (a [`Self::storage`] copy: the gains kept,
-    /// the integrator reset); `None` when `buf` has the wrong length.
-    pub fn from_storage(n: usize, m: usize, p: usize, buf: S) -> Option<Self> {
-        if buf.as_ref().len() != Self::storage_len(n, m, p) {
-            return None;
-        }
-        let mut c = Lqi {
-            n,
-            m,
-            p,
-            buf,
-            _r: core::marker::PhantomData,
-        };
-        c.reset();
-        Some(c)
-    }
-
-    /// The whole buffer: the parameters as loaded (rounded to `R`) and the state. With
-    /// [`Self::from_storage`] it is how generated firmware embeds a designed controller
-    /// as one constant array (`tiller export --lang rust`).
-    pub fn storage(&self) -> &[R] {
-        self.buf.as_ref()
-    }
-
-    /// (n, m, p).
-    pub fn dims(&self) -> (usize, usize, usize) {
-        (self.n, self.m, self.p)
-    }
-
     /// K_x (m×n), K_i (m×p), C (p×n), D (p×m) row-major, and h, as loaded.
     pub fn blocks(&self) -> ([&[R]; 4], R) {
         let lay = layout(self.n, self.m, self.p);
@@ -134,6 +105,8 @@ impl<R: Real, S: AsRef<[R]> + AsMut<[R]>> Lqi<R, S> {
         &self.buf.as_ref()[lay.start[XI]..]
     }
 }
+
+crate::layout::storage_accessors!(Lqi, n);
 
 impl<R: Real, S: AsRef<[R]> + AsMut<[R]>> Controller<R> for Lqi<R, S> {
     fn n_measurements(&self) -> usize {

@@ -10,18 +10,16 @@
 //! closed port, a NaN control — sends the safe output with the next k (the board applies
 //! it) and RESET, so the plant is left at rest; a completed run ends with RESET.
 
-use crate::host::{FrameReader, check_hello, closed, handshake};
+use crate::host::{FrameReader, Opened, check_hello, closed, open};
 use crate::pace::Clock;
-use crate::{HilError, HilOptions, HilStats, Link, MAX_FRAME, StopReason};
+use crate::{HilError, HilOptions, HilStats, Link, StopReason};
 use std::io::Write;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 use tiller::signal::Profile;
 use tiller::sim::Limits;
 use tiller_core::Controller;
-use tiller_core::frame::{
-    Format, Hello, MsgType, control_payload, encode_frame, max_frame_len, read_reals,
-};
+use tiller_core::frame::{Format, Hello, MsgType, control_payload, encode_frame, read_reals};
 
 /// The PC end of a DAQ session.
 #[derive(Debug)]
@@ -48,30 +46,17 @@ impl<L: Link> DaqHost<L> {
         opts: HilOptions,
     ) -> Result<Self, HilError> {
         let values = ny.max(nu);
-        if max_frame_len(4 + 8 * values) > MAX_FRAME {
-            return Err(HilError::TooLarge(values));
-        }
-        let mut frames = FrameReader::new();
-        let mut wire = vec![0u8; MAX_FRAME];
-        let (mut seq, mut sent) = (0u16, 0u64);
-        let hello = handshake(
-            &mut link,
-            &mut frames,
-            &mut wire,
-            &opts,
-            &mut seq,
-            &mut sent,
-        )?;
+        let Opened {
+            frames,
+            wire,
+            seq,
+            hello,
+            stats,
+        } = open(&mut link, values, &opts)?;
         if hello.nr != 0 {
             return Err(HilError::NotDaq(hello.nr));
         }
         check_hello(&hello, (ny, 0, nu), ts)?;
-        let stats = HilStats {
-            frames_rejected: frames.rejected(),
-            bytes_sent: sent,
-            bytes_received: frames.received,
-            ..HilStats::default()
-        };
         Ok(DaqHost {
             link,
             hello,

@@ -196,27 +196,14 @@ impl<L: Link> HilHost<L> {
         opts: HilOptions,
     ) -> Result<Self, HilError> {
         let values = (ny + nr).max(nu);
-        if max_frame_len(4 + 8 * values) > MAX_FRAME {
-            return Err(HilError::TooLarge(values));
-        }
-        let mut frames = FrameReader::new();
-        let mut wire = vec![0u8; MAX_FRAME];
-        let (mut seq, mut sent) = (0u16, 0u64);
-        let hello = handshake(
-            &mut link,
-            &mut frames,
-            &mut wire,
-            &opts,
-            &mut seq,
-            &mut sent,
-        )?;
+        let Opened {
+            frames,
+            wire,
+            seq,
+            hello,
+            stats,
+        } = open(&mut link, values, &opts)?;
         check_hello(&hello, (ny, nr, nu), ts)?;
-        let stats = HilStats {
-            frames_rejected: frames.rejected(),
-            bytes_sent: sent,
-            bytes_received: frames.received,
-            ..HilStats::default()
-        };
         Ok(HilHost {
             link,
             hello,
@@ -295,6 +282,45 @@ impl<L: Link> HilHost<L> {
         }
         Err(StopReason::Timeout)
     }
+}
+
+/// A session just opened: the frame reader, the wire buffer, the next seq, the device's
+/// HELLO answer and what was counted on the way.
+pub(crate) struct Opened {
+    pub(crate) frames: FrameReader,
+    pub(crate) wire: Vec<u8>,
+    pub(crate) seq: u16,
+    pub(crate) hello: Hello,
+    pub(crate) stats: HilStats,
+}
+
+/// Opens a session whose frames carry at most `values` reals: [`handshake`] on fresh
+/// buffers.
+pub(crate) fn open<L: Link>(
+    link: &mut L,
+    values: usize,
+    opts: &HilOptions,
+) -> Result<Opened, HilError> {
+    if max_frame_len(4 + 8 * values) > MAX_FRAME {
+        return Err(HilError::TooLarge(values));
+    }
+    let mut frames = FrameReader::new();
+    let mut wire = vec![0u8; MAX_FRAME];
+    let (mut seq, mut sent) = (0u16, 0u64);
+    let hello = handshake(link, &mut frames, &mut wire, opts, &mut seq, &mut sent)?;
+    let stats = HilStats {
+        frames_rejected: frames.rejected(),
+        bytes_sent: sent,
+        bytes_received: frames.received,
+        ..HilStats::default()
+    };
+    Ok(Opened {
+        frames,
+        wire,
+        seq,
+        hello,
+        stats,
+    })
 }
 
 /// HELLO every `hello_every` until the device answers (or `connect_timeout`): its answer.

@@ -8,10 +8,10 @@ use std::sync::atomic::AtomicBool;
 use std::sync::{Arc, Mutex};
 use std::thread;
 use std::time::Duration;
-use tiller::design::{dlqt_i, lqg_velocity};
+
+mod common;
 use tiller::linalg::diag;
 use tiller::lti::StateSpace;
-use tiller::plants::{Fossen3Dof, helicopter};
 use tiller::sim::{Feedback, Limits, Noise, Profile, Scenario, Trace, simulate};
 use tiller_core::frame::Format;
 use tiller_hil::{
@@ -73,10 +73,7 @@ fn opts() -> HilOptions {
 
 #[test]
 fn helicopter_lqg_through_the_daq_loop_is_the_simulation_bit_for_bit() {
-    let h = helicopter();
-    let q = diag(&[1.0, 1.0, 500.0, 500.0, 500.0, 500.0]);
-    let r = diag(&[1.0, 1.0]);
-    let d = lqg_velocity(&h.model, q.as_ref(), r.as_ref(), None, r.as_ref()).unwrap();
+    let (h, d) = common::heli_lqg();
     let sc = Scenario {
         feedback: Feedback::Output,
         x0: vec![0.1, -0.2, 0.0, 0.0],
@@ -134,10 +131,7 @@ fn helicopter_lqg_through_the_daq_loop_is_the_simulation_bit_for_bit() {
 }
 
 fn usv(ts: f64) -> (StateSpace, tiller::design::Dlqti, Scenario) {
-    let sys = Fossen3Dof::cybership1(0.0).linear_model().unwrap();
-    let sys = tiller::discretize::c2d(&sys, ts, tiller::discretize::Method::Zoh).unwrap();
-    let q = diag(&[1.0, 1.0, 1.0]);
-    let d = dlqt_i(&sys, q.as_ref(), q.as_ref()).unwrap();
+    let (sys, d) = common::usv_dlqti(ts);
     let sc = Scenario::new(300)
         .feedback(Feedback::State)
         .refs(Profile::steps(vec![(0.0, vec![1.0, 0.5, 0.2])], 3).unwrap());

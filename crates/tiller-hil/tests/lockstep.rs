@@ -5,10 +5,8 @@
 
 use std::thread;
 use std::time::Duration;
-use tiller::design::{dlqt_i, lqg_velocity};
 use tiller::linalg::diag;
 use tiller::lti::StateSpace;
-use tiller::plants::{Fossen3Dof, helicopter};
 use tiller::sim::{Feedback, Limits, Noise, Profile, Scenario, Trace, simulate};
 use tiller_core::frame::Format;
 use tiller_hil::{
@@ -16,11 +14,10 @@ use tiller_hil::{
     HilOptions, StopReason, duplex,
 };
 
+mod common;
+
 fn heli() -> (StateSpace, tiller::design::LqgDesign, Scenario) {
-    let h = helicopter();
-    let q = diag(&[1.0, 1.0, 500.0, 500.0, 500.0, 500.0]);
-    let r = diag(&[1.0, 1.0]);
-    let d = lqg_velocity(&h.model, q.as_ref(), r.as_ref(), None, r.as_ref()).unwrap();
+    let (h, d) = common::heli_lqg();
     let sc = Scenario {
         feedback: Feedback::Output,
         x0: vec![0.1, -0.2, 0.0, 0.0],
@@ -107,10 +104,7 @@ fn helicopter_lqg_in_lockstep_is_the_simulation_bit_for_bit() {
 
 #[test]
 fn usv_dlqt_i_over_a_lossy_link_recovers_and_still_equals_the_simulation() {
-    let sys = Fossen3Dof::cybership1(0.0).linear_model().unwrap();
-    let sys = tiller::discretize::c2d(&sys, 0.1, tiller::discretize::Method::Zoh).unwrap();
-    let q = diag(&[1.0, 1.0, 1.0]);
-    let d = dlqt_i(&sys, q.as_ref(), q.as_ref()).unwrap();
+    let (sys, d) = common::usv_dlqti(0.1);
     let sc = Scenario::new(300)
         .feedback(Feedback::State)
         .refs(Profile::steps(vec![(0.0, vec![1.0, 0.5, 0.2])], 3).unwrap());

@@ -214,19 +214,9 @@ impl PtyRelay {
         let mut keep = Vec::new();
         let mut names = Vec::new();
         for _ in 0..2 {
-            let (master, slave) = serialport::TTYPort::pair().expect("a pty pair");
-            let name = slave.name().expect("the slave's name");
-            // A plain handle keeps each pty up (raw, as pair() left it) until the
-            // programs open the slaves; it holds no lock and reads nothing.
-            keep.push(
-                std::fs::OpenOptions::new()
-                    .read(true)
-                    .write(true)
-                    .open(&name)
-                    .unwrap(),
-            );
-            drop(slave);
-            ends.push(close_on_exec(master));
+            let (master, name, k) = pty();
+            keep.push(k);
+            ends.push(master);
             names.push(name);
         }
         let mut threads = Vec::new();
@@ -304,15 +294,7 @@ impl PtyToChild {
     pub fn spawn(program: &Path) -> PtyToChild {
         use serialport::SerialPort;
         use std::io::{Read, Write};
-        let (master, slave) = serialport::TTYPort::pair().expect("a pty pair");
-        let port = slave.name().expect("the slave's name");
-        let keep = std::fs::OpenOptions::new()
-            .read(true)
-            .write(true)
-            .open(&port)
-            .unwrap();
-        drop(slave);
-        let master = close_on_exec(master);
+        let (master, port, keep) = pty();
         let mut child = Command::new(program)
             .stdin(std::process::Stdio::piped())
             .stdout(std::process::Stdio::piped())
@@ -371,4 +353,94 @@ impl Drop for PtyToChild {
             let _ = t.join();
         }
     }
+}
+
+/// A directory of this test process's own, `tag` naming the test.
+pub fn scratch(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("tiller-test-{}-{tag}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// The binary started with `args` (from the repository root), its output piped.
+pub fn spawn(args: &[&str]) -> Child {
+    Command::new(env!("CARGO_BIN_EXE_tiller"))
+        .args(args)
+        .current_dir(root())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("the binary runs")
+}
+
+/// A CSV's columns by name, each as its text fields (text equality of Rust's shortest
+/// round-trip numbers is equality of the values).
+pub fn columns(path: &Path) -> std::collections::BTreeMap<String, Vec<String>> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let head: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+    let mut cols: std::collections::BTreeMap<String, Vec<String>> =
+        head.iter().map(|h| (h.clone(), Vec::new())).collect();
+    for l in lines {
+        for (h, v) in head.iter().zip(l.split(',')) {
+            cols.get_mut(h).unwrap().push(v.to_string());
+        }
+    }
+    cols
+}
+
+/// Every column of a device run's `log` equals the same column of `simulate --csv`'s
+/// `sim` over the log's `rows` rows; the only columns the log may lack are an observer's
+/// `yhat_i`, which a device does not send.
+pub fn assert_log_matches(log: &Path, sim: &Path, rows: usize) {
+    let (got, want) = (columns(log), columns(sim));
+    assert_eq!(got["t"].len(), rows, "rows of {}", log.display());
+    for (name, col) in &got {
+        let w = want
+            .get(name)
+            .unwrap_or_else(|| panic!("{name} is not a simulate column"));
+        assert_eq!(col[..], w[..rows], "column {name} of {}", log.display());
+    }
+    for name in want.keys().filter(|k| !got.contains_key(*k)) {
+        assert!(name.starts_with("yhat_"), "{name} missing from the log");
+    }
+}
+
+/// Runs a build tool and fails the test with its output unless it succeeds.
+pub fn run_ok(cmd: &mut Command) {
+    let out = cmd.output().expect("the tool runs");
+    assert!(
+        out.status.success(),
+        "{cmd:?}: {}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// The flags the exported C and the firmware's protocol build with (compile only).
+pub const STRICT_C: [&str; 8] = [
+    "-std=c99",
+    "-O2",
+    "-Wall",
+    "-Wextra",
+    "-Werror",
+    "-pedantic",
+    "-ffp-contract=off",
+    "-c",
+];
+
+/// A pseudo-terminal pair for a program to open by path: the master (close-on-exec), the
+/// slave's path, and a plain handle on the slave that keeps the pty up (raw, as `pair`
+/// left it) until the program has opened it; it holds no lock and reads nothing.
+pub fn pty() -> (serialport::TTYPort, String, std::fs::File) {
+    use serialport::SerialPort;
+    let (master, slave) = serialport::TTYPort::pair().expect("a pty pair");
+    let path = slave.name().expect("the slave's name");
+    let keep = std::fs::OpenOptions::new()
+        .read(true)
+        .write(true)
+        .open(&path)
+        .unwrap();
+    drop(slave);
+    (close_on_exec(master), path, keep)
 }

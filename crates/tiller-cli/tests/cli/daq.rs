@@ -3,45 +3,14 @@
 //! beside), a SIGINT sends the safe output, which the board applies and logs, and a
 //! controller device or a bad [daq] table is refused with exit 2.
 
-use crate::common::{PtyRelay, root, tiller, wait_at_most};
-use std::collections::BTreeMap;
-use std::process::{Child, Command, Stdio};
+use crate::common::{PtyRelay, columns, root, scratch, spawn, tiller, wait_at_most};
+use std::process::Command;
 use std::time::Duration;
-
-fn scratch(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("tiller-daq-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn spawn(args: &[&str]) -> Child {
-    Command::new(env!("CARGO_BIN_EXE_tiller"))
-        .args(args)
-        .current_dir(root())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("the binary runs")
-}
-
-fn columns(path: &std::path::Path) -> BTreeMap<String, Vec<String>> {
-    let text = std::fs::read_to_string(path).unwrap();
-    let mut lines = text.lines();
-    let head: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
-    let mut cols: BTreeMap<String, Vec<String>> =
-        head.iter().map(|h| (h.clone(), Vec::new())).collect();
-    for l in lines {
-        for (h, v) in head.iter().zip(l.split(',')) {
-            cols.get_mut(h).unwrap().push(v.to_string());
-        }
-    }
-    cols
-}
 
 #[test]
 fn the_daq_loop_against_the_board_process_is_the_simulation() {
     let file = "examples/helicopter_lqg.toml";
-    let dir = scratch("heli");
+    let dir = scratch("daq-heli");
     let (log, sim, board_log) = (
         dir.join("run.csv"),
         dir.join("sim.csv"),
@@ -108,7 +77,7 @@ fn the_daq_loop_against_the_board_process_is_the_simulation() {
 #[test]
 fn sigint_sends_the_safe_output_and_the_board_applies_it() {
     let file = "crates/tiller-cli/tests/data/daq_usv_1ms.toml";
-    let dir = scratch("sigint");
+    let dir = scratch("daq-sigint");
     let (log, board_log) = (dir.join("run.csv"), dir.join("board.csv"));
     let relay = PtyRelay::new();
     let board = spawn(&[
@@ -188,7 +157,7 @@ fn run_refusals_exit_2() {
     let v: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
     assert_eq!(v["stop_reason"], "refused");
     // A [daq] of the wrong size, named with its key.
-    let dir = scratch("refuse");
+    let dir = scratch("daq-refuse");
     let bad = dir.join("bad_daq.toml");
     let text = std::fs::read_to_string(root().join("examples/helicopter_lqg.toml"))
         .unwrap()

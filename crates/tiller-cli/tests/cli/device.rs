@@ -2,9 +2,9 @@
 //! host on the other end: the run equals the in-process simulation of the same file's
 //! design; a missing or busy port is refused (exit 2); a hang-up ends it with exit 0.
 
-use crate::common::{close_on_exec, root, tiller, wait_at_most};
+use crate::common::{pty, root, spawn, tiller, wait_at_most};
 use serialport::SerialPort;
-use std::process::{Command, Stdio};
+
 use std::time::Duration;
 use tiller::sim::{Feedback, Profile, Scenario, Trace, simulate};
 use tiller_cli::cmd::design::design_doc;
@@ -23,29 +23,14 @@ fn the_device_command_serves_the_helicopter_over_a_pty() {
     let mut want = Trace::with_capacity((4, 2, 2, 2), sc.n_steps);
     simulate(&sys, &mut rt, &sc, &mut want).unwrap();
 
-    let (master, slave) = serialport::TTYPort::pair().expect("a pty pair");
-    let path = slave.name().expect("the slave's name");
-    let master = close_on_exec(master);
-    // A plain handle keeps the pty up (no lock) until the device has opened it.
-    let keep = std::fs::OpenOptions::new()
-        .read(true)
-        .write(true)
-        .open(&path)
-        .unwrap();
-    drop(slave);
-    let child = Command::new(env!("CARGO_BIN_EXE_tiller"))
-        .args([
-            "device",
-            "examples/helicopter_lqg.toml",
-            "--port",
-            &path,
-            "--json",
-        ])
-        .current_dir(root())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("the binary runs");
+    let (master, path, keep) = pty();
+    let child = spawn(&[
+        "device",
+        "examples/helicopter_lqg.toml",
+        "--port",
+        &path,
+        "--json",
+    ]);
     let link = SerialLink::from_port(master, "pty master");
     let mut host = HilHost::connect(link, (2, 2, 2), 0.05, HilOptions::default()).unwrap();
     let mut got = Trace::with_capacity((4, 2, 2, 2), sc.n_steps);

@@ -5,17 +5,15 @@
 //! the generated Rust module (the embedded-Rust example's, checked in and compiled here)
 //! equals the simulation too.
 
-use crate::common::{root, tiller};
-use std::io::Write;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use crate::common::{STRICT_C, root, run_ok, scratch, tiller};
 
-/// A directory of this test process's own.
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("tiller-export-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
+/// gcc with `args` in `dir`.
+fn gcc(dir: &Path, args: &[&str]) {
+    run_ok(Command::new("gcc").args(args).current_dir(dir));
 }
+use std::io::Write;
+use std::path::Path;
+use std::process::{Command, Stdio};
 
 /// The CSV of `simulate --type ty` as columns of f64 (Rust's shortest round-trip text
 /// parses back to the very values).
@@ -106,35 +104,11 @@ int main(void)
 }
 "#;
 
-const STRICT: [&str; 8] = [
-    "-std=c99",
-    "-O2",
-    "-Wall",
-    "-Wextra",
-    "-Werror",
-    "-pedantic",
-    "-ffp-contract=off",
-    "-c",
-];
-
-fn gcc(dir: &Path, args: &[&str]) {
-    let out = Command::new("gcc")
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("gcc runs (the Rust toolchain's linker)");
-    assert!(
-        out.status.success(),
-        "gcc {args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-}
-
 /// Exports `file` in `ty`, compiles it strictly with the driver, feeds it the simulation's
 /// measurements (the state columns for state feedback, DLQT-I and LQI, else y) and
 /// references, and compares every control bit for bit.
 fn c_equals_simulate(file: &str, ty: &str, measures_state: bool) {
-    let dir = scratch(&format!("{}-{ty}", file.replace(['/', '.'], "_")));
+    let dir = scratch(&format!("export-{}-{ty}", file.replace(['/', '.'], "_")));
     let r = tiller(&[
         "export",
         file,
@@ -163,7 +137,7 @@ fn c_equals_simulate(file: &str, ty: &str, measures_state: bool) {
         define("TILLER_NU"),
     );
     std::fs::write(dir.join("driver.c"), DRIVER).unwrap();
-    let mut strict = STRICT.to_vec();
+    let mut strict = STRICT_C.to_vec();
     strict.push("tiller_controller.c");
     gcc(&dir, &strict);
     gcc(&dir, &["-O2", "-c", "driver.c"]);
@@ -245,7 +219,7 @@ fn exported_c_is_the_simulation_bit_for_bit() {
 
 #[test]
 fn two_prefixed_controllers_share_one_program() {
-    let dir = scratch("prefix");
+    let dir = scratch("export-prefix");
     for (file, prefix) in [
         ("examples/helicopter_lqg.toml", "heli"),
         ("examples/usv_xg0_dlqt.toml", "usv"),
@@ -263,7 +237,7 @@ fn two_prefixed_controllers_share_one_program() {
             dir.to_str().unwrap(),
         ]);
         assert_eq!(r.code, 0, "{}", r.stderr);
-        let mut strict = STRICT.to_vec();
+        let mut strict = STRICT_C.to_vec();
         let src = format!("{prefix}.c");
         strict.push(&src);
         gcc(&dir, &strict);
@@ -288,7 +262,7 @@ fn two_prefixed_controllers_share_one_program() {
 
 #[test]
 fn export_refusals_name_the_problem() {
-    let dir = scratch("refuse");
+    let dir = scratch("export-refuse");
     let out = dir.to_str().unwrap();
     let r = tiller(&[
         "export",
@@ -361,7 +335,7 @@ mod generated;
 
 #[test]
 fn the_rust_module_is_checked_in_and_is_the_simulation() {
-    let dir = scratch("rust");
+    let dir = scratch("export-rust");
     let r = tiller(&[
         "export",
         "examples/usv_xg0_dlqt.toml",

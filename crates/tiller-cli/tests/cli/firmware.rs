@@ -4,26 +4,10 @@
 //! them), built by `make -C firmware/mps2-an386` and run on QEMU's emulated Cortex-M4F.
 //! Each HIL log equals `simulate --type T --csv` bit for bit.
 
-use crate::common::{PtyToChild, root, tiller};
+use crate::common::{PtyToChild, STRICT_C, assert_log_matches, root, run_ok, scratch, tiller};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
-
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("tiller-fw-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn run_ok(cmd: &mut Command) {
-    let out = cmd.output().expect("the tool runs");
-    assert!(
-        out.status.success(),
-        "{cmd:?}: {}{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-}
 
 /// `tiller hil FILE --port PORT --log` against a device already up, and its log against
 /// `simulate --type ty --csv`, every column (the first `samples` rows).
@@ -54,28 +38,7 @@ fn hil_log_equals_simulate(file: &str, ty: &str, port: &str, dir: &Path, samples
         sim.to_str().unwrap(),
     ]);
     assert_eq!(r.code, 0, "{}", r.stderr);
-    let got = std::fs::read_to_string(&log).unwrap();
-    let want = std::fs::read_to_string(&sim).unwrap();
-    let n: usize = samples.parse().unwrap();
-    assert_eq!(got.lines().count(), n + 1);
-    // The same header and rows, text for text (simulate's LQG log also has yhat_i, which
-    // a device does not send: compare by name).
-    let head = |t: &str| -> Vec<String> {
-        t.lines()
-            .next()
-            .unwrap()
-            .split(',')
-            .map(String::from)
-            .collect()
-    };
-    let (hg, hw) = (head(&got), head(&want));
-    for (k, (lg, lw)) in got.lines().zip(want.lines()).enumerate().skip(1) {
-        let (fg, fw): (Vec<&str>, Vec<&str>) = (lg.split(',').collect(), lw.split(',').collect());
-        for (i, name) in hg.iter().enumerate() {
-            let j = hw.iter().position(|h| h == name).unwrap();
-            assert_eq!(fg[i], fw[j], "{file} ({ty}) row {k}, column {name}");
-        }
-    }
+    assert_log_matches(&log, &sim, samples.parse().unwrap());
 }
 
 /// The host build: the exported controller, the protocol and a stdio main, with the
@@ -96,16 +59,8 @@ fn host_device(file: &str, ty: &str, dir: &Path) -> PathBuf {
     let exe = dir.join("stdio_device");
     run_ok(
         Command::new("gcc")
-            .args([
-                "-std=c99",
-                "-O2",
-                "-Wall",
-                "-Wextra",
-                "-Werror",
-                "-pedantic",
-                "-ffp-contract=off",
-                "-I",
-            ])
+            .args(&STRICT_C[..7])
+            .arg("-I")
             .arg(dir)
             .arg("-I")
             .arg(fw.join("common"))
@@ -125,7 +80,7 @@ fn the_c_protocol_on_the_host_is_the_simulation_in_f64_and_f32() {
         ("examples/usv_xg0_dlqt.toml", "f32", "400"),
         ("examples/helicopter_lqg.toml", "f32", "3000"),
     ] {
-        let dir = scratch(&format!("host-{ty}-{}", samples));
+        let dir = scratch(&format!("fw-host-{ty}-{}", samples));
         let exe = host_device(file, ty, &dir);
         let dev = PtyToChild::spawn(&exe);
         hil_log_equals_simulate(file, ty, &dev.port, &dir, samples);
@@ -202,7 +157,7 @@ fn the_firmware_on_an_emulated_cortex_m4_is_the_simulation_bit_for_bit() {
         ("examples/usv_xg0_dlqt.toml", "400"),
         ("examples/helicopter_lqg.toml", "600"),
     ] {
-        let dir = scratch(&format!("qemu-{samples}"));
+        let dir = scratch(&format!("fw-qemu-{samples}"));
         let build = dir.join("build");
         run_ok(
             Command::new("make")
@@ -271,7 +226,7 @@ int main() {
 #[test]
 fn the_arduino_sketch_on_a_host_serial_is_the_simulation() {
     let file = "examples/usv_xg0_dlqt.toml";
-    let dir = scratch("arduino");
+    let dir = scratch("fw-arduino");
     let r = tiller(&[
         "export",
         file,
@@ -293,19 +248,9 @@ fn the_arduino_sketch_on_a_host_serial_is_the_simulation() {
         format!("#include \"Arduino.h\"\n{ino}"),
     )
     .unwrap();
-    let strict_c = [
-        "-std=c99",
-        "-O2",
-        "-Wall",
-        "-Wextra",
-        "-Werror",
-        "-pedantic",
-        "-ffp-contract=off",
-        "-c",
-    ];
     run_ok(
         Command::new("gcc")
-            .args(strict_c)
+            .args(STRICT_C)
             .arg("-I")
             .arg(&dir)
             .arg(fw.join("common/tiller_link.c"))
@@ -379,7 +324,7 @@ int main(void)
 fn the_c_codec_equals_tiller_cores_on_random_bodies() {
     use std::io::Write;
     use tiller_core::frame::{cobs_encode, crc16};
-    let dir = scratch("codec");
+    let dir = scratch("fw-codec");
     // The C codec needs a controller header for its sizes: any export does.
     let r = tiller(&[
         "export",

@@ -3,53 +3,21 @@
 //! f32 (USV DLQT-I); a device that vanishes mid-run ends it with exit 1, a JSON summary
 //! and a log complete up to the last sample; refusals exit 2 with the report.
 
-use crate::common::{PtyRelay, close_on_exec, root, tiller, wait_at_most};
+use crate::common::{
+    PtyRelay, assert_log_matches, columns, pty, root, scratch, spawn, tiller, wait_at_most,
+};
 use serialport::SerialPort;
-use std::collections::BTreeMap;
-use std::process::{Child, Command, Stdio};
+use std::process::Command;
 use std::time::Duration;
 use tiller_cli::cmd::design::design_doc;
 use tiller_cli::file::Doc;
 use tiller_core::frame::Format;
 use tiller_hil::{Device, Faults, FaultyLink, SerialLink};
 
-/// A directory of this test process's own.
-fn scratch(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("tiller-hil-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn spawn(args: &[&str]) -> Child {
-    Command::new(env!("CARGO_BIN_EXE_tiller"))
-        .args(args)
-        .current_dir(root())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("the binary runs")
-}
-
-/// A CSV's columns by name, each as its text fields (text equality of Rust's shortest
-/// round-trip numbers is equality of the f64 values).
-fn columns(path: &std::path::Path) -> BTreeMap<String, Vec<String>> {
-    let text = std::fs::read_to_string(path).unwrap();
-    let mut lines = text.lines();
-    let head: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
-    let mut cols: BTreeMap<String, Vec<String>> =
-        head.iter().map(|h| (h.clone(), Vec::new())).collect();
-    for l in lines {
-        for (h, v) in head.iter().zip(l.split(',')) {
-            cols.get_mut(h).unwrap().push(v.to_string());
-        }
-    }
-    cols
-}
-
 /// The file run by `tiller hil` against `tiller device --type ty`; its log against
 /// `simulate --type ty --csv`, column for column over the log's columns.
 fn hil_equals_simulate(file: &str, ty: &str, samples: usize) {
-    let dir = scratch(ty);
+    let dir = scratch(&format!("hil-{ty}-{samples}"));
     let (log, sim) = (dir.join("hil.csv"), dir.join("sim.csv"));
     let r = tiller(&[
         "simulate",
@@ -90,15 +58,7 @@ fn hil_equals_simulate(file: &str, ty: &str, samples: usize) {
     let s: serde_json::Value =
         serde_json::from_str(&tiller(&["simulate", file, "--type", ty, "--json"]).stdout).unwrap();
     assert_eq!(v["indices"], s["indices"]);
-    let (got, want) = (columns(&log), columns(&sim));
-    assert_eq!(got["t"].len(), samples);
-    for (name, col) in &got {
-        assert_eq!(col, &want[name], "column {name} of the HIL log");
-    }
-    // Only the observer's estimates are missing: the device does not send them.
-    for name in want.keys().filter(|k| !got.contains_key(*k)) {
-        assert!(name.starts_with("yhat_"), "{name} missing from the log");
-    }
+    assert_log_matches(&log, &sim, samples);
 }
 
 #[test]
@@ -121,15 +81,7 @@ fn a_device_that_vanishes_ends_the_run_with_exit_1_and_a_complete_log() {
     let file = root().join("examples/helicopter_lqg.toml");
     let mut designed = design_doc(&Doc::load(&file).unwrap()).unwrap();
     let (rt, _) = designed.runtime.take().unwrap();
-    let (master, slave) = serialport::TTYPort::pair().unwrap();
-    let path = slave.name().unwrap();
-    let keep = std::fs::OpenOptions::new()
-        .read(true)
-        .write(true)
-        .open(&path)
-        .unwrap();
-    drop(slave);
-    let master = close_on_exec(master);
+    let (master, path, keep) = pty();
     // The board unplugged after its HELLO answer and 120 CONTROLs.
     let faults = Faults {
         close_after: Some(121),
@@ -142,7 +94,7 @@ fn a_device_that_vanishes_ends_the_run_with_exit_1_and_a_complete_log() {
         dev.steps()
         // The master is dropped here: the slave hangs up.
     });
-    let dir = scratch("vanish");
+    let dir = scratch("hil-vanish");
     let log = dir.join("hil.csv");
     let hil = spawn(&[
         "hil",
@@ -184,11 +136,7 @@ fn a_device_that_vanishes_ends_the_run_with_exit_1_and_a_complete_log() {
         sim.to_str().unwrap(),
     ]);
     assert_eq!(r.code, 0);
-    let (got, want) = (columns(&log), columns(&sim));
-    assert_eq!(got["t"].len(), samples);
-    for (name, col) in &got {
-        assert_eq!(col[..], want[name][..samples], "column {name}");
-    }
+    assert_log_matches(&log, &sim, samples);
 }
 
 #[test]
@@ -283,7 +231,7 @@ fn ctrl_c_stops_a_paced_run_with_exit_130_and_its_report() {
         "--port",
         &relay.ports.0,
     ]);
-    let dir = scratch("sigint");
+    let dir = scratch("hil-sigint");
     let log = dir.join("hil.csv");
     // 3000 samples paced at 50 ms: 150 s unless interrupted.
     let hil = spawn(&[
