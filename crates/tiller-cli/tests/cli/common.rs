@@ -444,3 +444,22 @@ pub fn pty() -> (serialport::TTYPort, String, std::fs::File) {
     drop(slave);
     (close_on_exec(master), path, keep)
 }
+
+/// `tiller export FILE --lang c --type TY --out DIR [--prefix NAME]`, which must succeed.
+pub fn export_c(file: &str, ty: &str, dir: &Path, prefix: Option<&str>) {
+    let mut args = vec![
+        "export",
+        file,
+        "--lang",
+        "c",
+        "--type",
+        ty,
+        "--out",
+        dir.to_str().unwrap(),
+    ];
+    if let Some(p) = prefix {
+        args.extend(["--prefix", p]);
+    }
+    let r = tiller(&args);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+}

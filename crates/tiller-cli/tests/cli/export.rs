@@ -5,7 +5,7 @@
 //! the generated Rust module (the embedded-Rust example's, checked in and compiled here)
 //! equals the simulation too.
 
-use crate::common::{STRICT_C, root, run_ok, scratch, tiller};
+use crate::common::{STRICT_C, export_c, root, run_ok, scratch, tiller};
 
 /// gcc with `args` in `dir`.
 fn gcc(dir: &Path, args: &[&str]) {
@@ -224,19 +224,7 @@ fn two_prefixed_controllers_share_one_program() {
         ("examples/helicopter_lqg.toml", "heli"),
         ("examples/usv_xg0_dlqt.toml", "usv"),
     ] {
-        let r = tiller(&[
-            "export",
-            file,
-            "--lang",
-            "c",
-            "--type",
-            "f32",
-            "--prefix",
-            prefix,
-            "--out",
-            dir.to_str().unwrap(),
-        ]);
-        assert_eq!(r.code, 0, "{}", r.stderr);
+        export_c(file, "f32", &dir, Some(prefix));
         let mut strict = STRICT_C.to_vec();
         let src = format!("{prefix}.c");
         strict.push(&src);

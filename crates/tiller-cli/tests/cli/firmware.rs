@@ -4,7 +4,9 @@
 //! them), built by `make -C firmware/mps2-an386` and run on QEMU's emulated Cortex-M4F.
 //! Each HIL log equals `simulate --type T --csv` bit for bit.
 
-use crate::common::{PtyToChild, STRICT_C, assert_log_matches, root, run_ok, scratch, tiller};
+use crate::common::{
+    PtyToChild, STRICT_C, assert_log_matches, export_c, root, run_ok, scratch, tiller,
+};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
@@ -44,17 +46,7 @@ fn hil_log_equals_simulate(file: &str, ty: &str, port: &str, dir: &Path, samples
 /// The host build: the exported controller, the protocol and a stdio main, with the
 /// strict flags of the firmware.
 fn host_device(file: &str, ty: &str, dir: &Path) -> PathBuf {
-    let r = tiller(&[
-        "export",
-        file,
-        "--lang",
-        "c",
-        "--type",
-        ty,
-        "--out",
-        dir.to_str().unwrap(),
-    ]);
-    assert_eq!(r.code, 0, "{}", r.stderr);
+    export_c(file, ty, dir, None);
     let fw = root().join("firmware");
     let exe = dir.join("stdio_device");
     run_ok(
@@ -227,17 +219,7 @@ int main() {
 fn the_arduino_sketch_on_a_host_serial_is_the_simulation() {
     let file = "examples/usv_xg0_dlqt.toml";
     let dir = scratch("fw-arduino");
-    let r = tiller(&[
-        "export",
-        file,
-        "--lang",
-        "c",
-        "--type",
-        "f32",
-        "--out",
-        dir.to_str().unwrap(),
-    ]);
-    assert_eq!(r.code, 0, "{}", r.stderr);
+    export_c(file, "f32", &dir, None);
     let fw = root().join("firmware");
     std::fs::write(dir.join("Arduino.h"), ARDUINO_H).unwrap();
     std::fs::write(dir.join("host_main.cpp"), ARDUINO_MAIN).unwrap();
@@ -326,15 +308,7 @@ fn the_c_codec_equals_tiller_cores_on_random_bodies() {
     use tiller_core::frame::{cobs_encode, crc16};
     let dir = scratch("fw-codec");
     // The C codec needs a controller header for its sizes: any export does.
-    let r = tiller(&[
-        "export",
-        "examples/usv_xg0_dlqr.toml",
-        "--lang",
-        "c",
-        "--out",
-        dir.to_str().unwrap(),
-    ]);
-    assert_eq!(r.code, 0, "{}", r.stderr);
+    export_c("examples/usv_xg0_dlqr.toml", "f64", &dir, None);
     std::fs::write(dir.join("codec_check.c"), CODEC_CHECK).unwrap();
     let fw = root().join("firmware");
     run_ok(
