@@ -57,12 +57,15 @@ pub struct DaqBoard<L: Link> {
     log: Option<Box<dyn Write + Send>>,
     applied: u64,
     sessions: u64,
+    stop: Option<&'static std::sync::atomic::AtomicBool>,
 }
 
 impl<L: Link> DaqBoard<L> {
     /// A board speaking `format` for a plant with `ny` measurements (what the controller
     /// reads), `nr` references (ignored: the PC has them) and `nu` controls; `idle`: how
-    /// long to wait for a HELLO.
+    /// long to wait for a HELLO before the session ends as `Idle` (within a session the
+    /// board waits for the PC however long it takes, unless [`DaqBoard::stop_on`]'s flag
+    /// is set).
     pub fn new(
         link: L,
         format: Format,
@@ -87,6 +90,7 @@ impl<L: Link> DaqBoard<L> {
             log: None,
             applied: 0,
             sessions: 0,
+            stop: None,
         }
     }
 
@@ -99,6 +103,17 @@ impl<L: Link> DaqBoard<L> {
         w.flush()?;
         self.log = Some(w);
         Ok(())
+    }
+
+    /// Ends the session at the next idle wait once `flag` is set (SIGTERM): a wait for
+    /// the PC's CONTROL is otherwise unbounded, since the PC sets the pace.
+    pub fn stop_on(&mut self, flag: &'static std::sync::atomic::AtomicBool) {
+        self.stop = Some(flag);
+    }
+
+    fn stopped(&self) -> bool {
+        self.stop
+            .is_some_and(|f| f.load(std::sync::atomic::Ordering::SeqCst))
     }
 
     /// Starts the next session (after [`Controller::step`] has ended one): how the last
@@ -182,7 +197,11 @@ impl<L: Link> DaqBoard<L> {
         loop {
             let deadline = Instant::now() + self.idle;
             let Some((ty, p)) = self.frames.next(&mut self.link, deadline).map_err(gone)? else {
-                return Err(SessionEnd::Idle);
+                // Silence within a session: the PC is pacing (or paused); wait on.
+                if self.stopped() {
+                    return Err(SessionEnd::Idle);
+                }
+                continue;
             };
             match ty {
                 MsgType::Control => match read_reals(self.format, &p, u) {

@@ -31,6 +31,9 @@ pub struct Device<R: Real, C: Controller<R>> {
     /// The last sample stepped and its controls.
     last: Option<(u32, Vec<R>)>,
     steps: u64,
+    /// Kept across [`Device::serve`] calls, so a frame that straddles an idle return
+    /// is not lost.
+    frames: FrameReader,
 }
 
 impl<R: Real, C: Controller<R>> Device<R, C> {
@@ -43,6 +46,7 @@ impl<R: Real, C: Controller<R>> Device<R, C> {
             seq: 0,
             last: None,
             steps: 0,
+            frames: FrameReader::new(),
         }
     }
 
@@ -69,7 +73,6 @@ impl<R: Real, C: Controller<R>> Device<R, C> {
         link: &mut L,
         idle: Duration,
     ) -> Result<DeviceExit, LinkError> {
-        let mut frames = FrameReader::new();
         let (ny, nr, nu) = (
             self.ctrl.n_measurements(),
             self.ctrl.n_references(),
@@ -79,7 +82,7 @@ impl<R: Real, C: Controller<R>> Device<R, C> {
         let mut u = vec![R::ZERO; nu];
         let mut out = vec![0u8; 4 + 8 * nu.max(16)];
         loop {
-            let got = match frames.next(link, Instant::now() + idle) {
+            let got = match self.frames.next(link, Instant::now() + idle) {
                 Ok(Some(f)) => f,
                 Ok(None) => return Ok(DeviceExit::Idle),
                 Err(LinkError::Closed(_)) => return Ok(DeviceExit::Closed),

@@ -26,7 +26,7 @@ pub use faults::{FaultCounts, Faults, FaultyLink};
 pub use host::{HilError, HilHost, HilOptions, HilStats, MAX_FRAME, StopReason, quantiles};
 pub use pace::{Clock, Paced};
 pub use serial::SerialLink;
-pub use signal::sigint_flag;
+pub use signal::{sigint_flag, sigterm_flag};
 
 use std::collections::VecDeque;
 use std::time::Duration;

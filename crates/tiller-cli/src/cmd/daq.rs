@@ -243,20 +243,26 @@ pub fn serve_board(a: &BoardArgs) -> Result<Output, CliError> {
         ),
     };
     let link = SerialLink::open(a.port, a.baud).map_err(|e| port_error(a.port, e))?;
-    let mut board = DaqBoard::new(link, format, dims, ts, Duration::from_secs(3600));
+    let mut board = DaqBoard::new(link, format, dims, ts, super::device::IDLE);
     if let (Some(f), Some(p)) = (log, a.log) {
         board
             .log_to(Box::new(f))
             .map_err(|e| CliError::usage(format!("--log {}: {e}", p.display())))?;
     }
     let plant = plant_of(&designed.spec, &designed.model, run.ts, run.integrator);
-    loop {
+    let term = tiller_hil::sigterm_flag();
+    board.stop_on(term);
+    let exit = loop {
         tiller::sim::simulate(&plant, &mut board, &run.scenario, &mut ())
             .map_err(|e| CliError::at(&doc.file, "simulation", e))?;
-        if board.next_session() == Some(SessionEnd::Closed) {
-            break;
+        match board.next_session() {
+            Some(SessionEnd::Closed) => break "closed",
+            Some(SessionEnd::Idle) if term.load(std::sync::atomic::Ordering::SeqCst) => {
+                break "terminated";
+            }
+            _ => {}
         }
-    }
+    };
     let sessions = board.sessions();
     let json = json!({
         "port": a.port,
@@ -264,13 +270,18 @@ pub fn serve_board(a: &BoardArgs) -> Result<Output, CliError> {
         "type": match a.precision { Precision::F64 => "f64", Precision::F32 => "f32" },
         "sessions": sessions,
         "controls_applied": board.applied(),
-        "exit": "closed",
+        "exit": exit,
     });
     let text = format!(
-        "{}: the DAQ board emulator on {}: sessions {sessions}, controls applied {}, then the port closed\n",
+        "{}: the DAQ board emulator on {}: sessions {sessions}, controls applied {}, then {}\n",
         doc.file,
         a.port,
-        board.applied()
+        board.applied(),
+        if exit == "closed" {
+            "the port closed"
+        } else {
+            "SIGTERM"
+        }
     );
     Ok(Output { json, text })
 }

@@ -16,9 +16,9 @@ use std::time::Duration;
 use tiller_core::frame::Format;
 use tiller_hil::{Device, DeviceExit, SerialLink};
 
-/// How long a silent port is waited on before the wait starts again (no timeout: a
-/// device waits for its host).
-const IDLE: Duration = Duration::from_secs(3600);
+/// How long a silent port is waited on before SIGTERM is checked and the wait starts
+/// again (no timeout: a device waits for its host).
+pub(crate) const IDLE: Duration = Duration::from_millis(250);
 
 /// Runs the command.
 pub fn run(path: &Path, port: &str, baud: u32, precision: Precision) -> Result<Output, CliError> {
@@ -59,11 +59,15 @@ pub fn run(path: &Path, port: &str, baud: u32, precision: Precision) -> Result<O
         "kind": kind,
         "type": match precision { Precision::F64 => "f64", Precision::F32 => "f32" },
         "steps": steps,
-        "exit": match exit { DeviceExit::Closed => "closed", DeviceExit::Idle => "idle" },
+        "exit": match exit { DeviceExit::Closed => "closed", DeviceExit::Idle => "terminated" },
     });
     let text = format!(
-        "{}: served the {kind} controller on {port}: {steps} samples, then the port closed\n",
-        doc.file
+        "{}: served the {kind} controller on {port}: {steps} samples, then {}\n",
+        doc.file,
+        match exit {
+            DeviceExit::Closed => "the port closed",
+            DeviceExit::Idle => "SIGTERM",
+        }
     );
     Ok(Output { json, text })
 }
@@ -73,8 +77,12 @@ fn serve<R: tiller_core::Real, C: tiller_core::Controller<R>>(
     mut link: SerialLink,
     port: &str,
 ) -> Result<(DeviceExit, u64), CliError> {
+    let term = tiller_hil::sigterm_flag();
     loop {
         match dev.serve(&mut link, IDLE) {
+            Ok(DeviceExit::Idle) if term.load(std::sync::atomic::Ordering::SeqCst) => {
+                return Ok((DeviceExit::Idle, dev.steps()));
+            }
             Ok(DeviceExit::Idle) => continue,
             Ok(exit) => return Ok((exit, dev.steps())),
             Err(e) => return Err(port_error(port, e)),

@@ -97,3 +97,35 @@ fn the_device_command_refuses_a_missing_or_busy_port() {
         r.stderr
     );
 }
+
+#[test]
+fn sigterm_ends_both_device_roles_with_exit_0_and_the_summary() {
+    for role in ["controller", "daq"] {
+        let (_master, path, keep) = pty();
+        let child = spawn(&[
+            "device",
+            "examples/helicopter_lqg.toml",
+            "--role",
+            role,
+            "--port",
+            &path,
+            "--json",
+        ]);
+        std::thread::sleep(Duration::from_millis(400));
+        let killed = std::process::Command::new("kill")
+            .args(["-TERM", &child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(killed.success());
+        let out = wait_at_most(child, Duration::from_secs(20));
+        drop(keep);
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{role}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(v["exit"], "terminated", "{role}");
+    }
+}
