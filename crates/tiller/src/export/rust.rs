@@ -17,7 +17,9 @@ pub fn rust_source<R: ExportReal>(rt: &Runtime<R>, ts: f64) -> Result<String, Ex
             (
                 format!("tiller_core::StateFeedbackBuf<{t}, [{t}; {}]>", n * m),
                 c.gain(),
-                format!("tiller_core::StateFeedbackBuf::new({n}, {m}, STORAGE)"),
+                format!(
+                    "tiller_core::StateFeedbackBuf::new({n}, {m}, STORAGE).expect(\"sized by tiller export\")"
+                ),
             )
         }
         Runtime::Lqg(c) => {
@@ -25,7 +27,9 @@ pub fn rust_source<R: ExportReal>(rt: &Runtime<R>, ts: f64) -> Result<String, Ex
             (
                 format!("tiller_core::Lqg<{t}, [{t}; {}]>", c.storage().len()),
                 c.storage(),
-                format!("tiller_core::Lqg::from_storage({na}, {m}, {pp}, STORAGE)"),
+                format!(
+                    "tiller_core::Lqg::from_storage({na}, {m}, {pp}, STORAGE).expect(\"sized by tiller export\")"
+                ),
             )
         }
         Runtime::Dlqti(c) => {
@@ -33,7 +37,9 @@ pub fn rust_source<R: ExportReal>(rt: &Runtime<R>, ts: f64) -> Result<String, Ex
             (
                 format!("tiller_core::Dlqti<{t}, [{t}; {}]>", c.storage().len()),
                 c.storage(),
-                format!("tiller_core::Dlqti::from_storage({n}, {m}, {pp}, STORAGE)"),
+                format!(
+                    "tiller_core::Dlqti::from_storage({n}, {m}, {pp}, STORAGE).expect(\"sized by tiller export\")"
+                ),
             )
         }
         Runtime::Lqi(c) => {
@@ -41,16 +47,18 @@ pub fn rust_source<R: ExportReal>(rt: &Runtime<R>, ts: f64) -> Result<String, Ex
             (
                 format!("tiller_core::Lqi<{t}, [{t}; {}]>", c.storage().len()),
                 c.storage(),
-                format!("tiller_core::Lqi::from_storage({n}, {m}, {pp}, STORAGE)"),
+                format!(
+                    "tiller_core::Lqi::from_storage({n}, {m}, {pp}, STORAGE).expect(\"sized by tiller export\")"
+                ),
             )
         }
         Runtime::Pid(c) => (
             format!("tiller_core::IncrementalPid<{t}>"),
             &c.coefficients()[..],
             match c.limits() {
-                None => "Some(tiller_core::IncrementalPid::new(STORAGE))".to_string(),
+                None => "tiller_core::IncrementalPid::new(STORAGE)".to_string(),
                 Some((lo, hi)) => format!(
-                    "tiller_core::IncrementalPid::new(STORAGE).with_limits({}, {})",
+                    "tiller_core::IncrementalPid::new(STORAGE).with_limits({}, {}).expect(\"u_min <= u_max\")",
                     lo.literal(true),
                     hi.literal(true)
                 ),
@@ -82,13 +90,40 @@ pub fn rust_source<R: ExportReal>(rt: &Runtime<R>, ts: f64) -> Result<String, Ex
     let _ = writeln!(s, "/// The runtime's type.\npub type Controller = {ty};\n");
     let _ = writeln!(
         s,
-        "/// The runtime's storage: parameters as loaded, state zero.\n#[rustfmt::skip]\npub const STORAGE: [{t}; {}] = [\n{}\n];\n",
+        "/// {}\n#[rustfmt::skip]\npub const STORAGE: [{t}; {}] = [\n{}\n];\n",
+        if matches!(rt, Runtime::Pid(_)) {
+            "The coefficients q0, q1, q2 as loaded (the state starts at rest)."
+        } else {
+            "The runtime's storage: parameters as loaded, state zero."
+        },
         storage.len(),
         literals(storage, true, "    ")
     );
     let _ = writeln!(
         s,
-        "/// The controller, at rest.\npub fn controller() -> Controller {{\n    {build}.expect(\"sized by tiller export\")\n}}"
+        "/// The controller, at rest.\npub fn controller() -> Controller {{\n    {build}\n}}"
     );
     Ok(s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::design::PidGains;
+
+    #[test]
+    fn a_pid_module_builds_the_incremental_pid_over_its_q() {
+        let g = PidGains {
+            kc: 2.0,
+            ti: Some(0.5),
+            td: None,
+        };
+        let rt: Runtime<f32> = g.incremental_in::<f32>(0.1).unwrap().into();
+        let src = rust_source(&rt, 0.1).unwrap();
+        assert!(src.contains("pub type Controller = tiller_core::IncrementalPid<f32>;"));
+        assert!(src.contains("    tiller_core::IncrementalPid::new(STORAGE)\n}"));
+        // q0 = Kc (1 + Ts/(2 Ti)) = 2.2, q1 = -Kc (1 - Ts/(2 Ti)) = -1.8, q2 = 0.
+        assert!(src.contains("2.2_f32, -1.8_f32, 0.0_f32,"), "{src}");
+        assert!(src.contains("pub const NY: usize = 1;"));
+    }
 }
