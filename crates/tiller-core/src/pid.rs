@@ -348,12 +348,13 @@ impl<R: Real> Pid<R> {
             return None;
         }
         let bi = p.ti.map_or(R::ZERO, |ti| p.kc * p.h / ti);
+        // With Td = 0 both forms give a_d = b_d = 0 (n h > 0 was checked).
         let (ad, bd) = match p.n {
-            Some(n) if p.td > R::ZERO => {
+            Some(n) => {
                 let ad = p.td / (p.td + n * p.h);
                 (ad, p.kc * n * ad)
             }
-            _ => (R::ZERO, p.kc * p.td / p.h),
+            None => (R::ZERO, p.kc * p.td / p.h),
         };
         Some((bi, ad, bd))
     }

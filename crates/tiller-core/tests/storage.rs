@@ -3,7 +3,7 @@
 //! the wrong length is refused, and `matrix`, `blocks`, `gain` and `dims` give the loaded
 //! parameters in their documented layouts.
 
-use tiller_core::{Controller, Dlqti, Lqg, Lqi, StateFeedbackBuf};
+use tiller_core::{Controller, Dlqti, IncrementalPid, Lqg, Lqi, StateFeedbackBuf};
 
 /// Steps two controllers side by side on the same inputs and compares their controls.
 fn same_steps<A: Controller<f64>, B: Controller<f64>>(a: &mut A, b: &mut B, samples: usize) {
@@ -104,4 +104,13 @@ fn state_feedback_gain_and_dims() {
     let c = StateFeedbackBuf::new(3, 2, vec![1.0, 2.0, 3.0, 4.0, 5.0, 6.0]).unwrap();
     assert_eq!(c.dims(), (3, 2));
     assert_eq!(c.gain(), &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
+}
+
+#[test]
+fn incremental_pid_coefficients_and_limits() {
+    let c = IncrementalPid::new([2.0f32, -1.5, 0.25]);
+    assert_eq!(c.coefficients(), &[2.0, -1.5, 0.25]);
+    assert_eq!(c.limits(), None);
+    let c = c.with_limits(-1.0, 3.0).unwrap();
+    assert_eq!(c.limits(), Some((-1.0, 3.0)));
 }
