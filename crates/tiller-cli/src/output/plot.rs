@@ -242,7 +242,13 @@ fn panel<DB: DrawingBackend>(
         let style = style_of(colour, stroke);
         let size = px(5);
         match stroke {
-            Stroke::Solid => chart.draw_series(LineSeries::new(pts, style)),
+            // Segment by segment: plotters' bitmap backend joins a polyline's segments
+            // with unlimited mitres, so a signal that reverses within a pixel (a PID's
+            // derivative ringing) would draw a spike across the whole figure.
+            Stroke::Solid => chart.draw_series(
+                pts.windows(2)
+                    .map(|w| PathElement::new(vec![w[0], w[1]], style)),
+            ),
             Stroke::Dashed => chart.draw_series(DashedLineSeries::new(pts, px(7), px(5), style)),
             Stroke::Cross => chart.draw_series(pts.into_iter().map(|p| Cross::new(p, size, style))),
             Stroke::Circle => {
