@@ -114,6 +114,35 @@ pub(super) fn hamiltonian(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>) -> Mat<f64> 
     )
 }
 
+/// How far ‖Q‖₁ and ‖G‖₁ may differ before [`care_schur_scaled`] scales them: inside
+/// this ratio (squared) the problem is solved as given, bit for bit as before.
+const SCALE_RATIO: f64 = 64.0;
+
+/// [`care_schur`] on the equation scaled as SLICOT's SB02MD does (its `SCAL = 'G'`): with
+/// s = √(‖Q‖₁ / ‖G‖₁), X̂ = X/s solves Q/s + AᵀX̂ + X̂A − X̂ (sG) X̂ = 0, whose Q and G
+/// have the same norm, so the Hamiltonian's blocks are balanced and its stable subspace
+/// is found without losing the small block to the large one's roundoff (CAREX 2.6 at
+/// ε = 10⁷, ‖X‖ ≈ 6·10¹⁴, fails its residual check unscaled and solves to 3·10⁻¹⁵
+/// scaled). X = s X̂; the caller verifies and refines on the unscaled equation. When the
+/// norms are within a factor 64 of each other, or one is zero, the problem is solved as
+/// given.
+pub(super) fn care_schur_scaled(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>) -> Result<Mat<f64>> {
+    let (nq, ng) = (linalg::norm1(q.as_ref()), linalg::norm1(g.as_ref()));
+    let ratio = nq / ng;
+    if !(nq > 0.0 && ng > 0.0 && ratio.is_finite())
+        || (1.0 / SCALE_RATIO..=SCALE_RATIO).contains(&ratio)
+    {
+        return care_schur(a, g, q);
+    }
+    let s = ratio.sqrt();
+    let x = care_schur(
+        a,
+        &linalg::scale(s, g.as_ref()),
+        &linalg::scale(1.0 / s, q.as_ref()),
+    )?;
+    Ok(linalg::scale(s, x.as_ref()))
+}
+
 /// X of the CARE with S = 0, E = I by the Hamiltonian Schur method.
 pub(super) fn care_schur(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>) -> Result<Mat<f64>> {
     let n = a.nrows();

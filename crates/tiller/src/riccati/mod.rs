@@ -780,7 +780,7 @@ pub fn care_with(p: &Problem, o: &Options) -> Result<Solution> {
         ));
     }
     let red = reduce(&p, warnings)?;
-    let xt = match laub::care_schur(&red.a, &red.g, &red.q) {
+    let xt = match laub::care_schur_scaled(&red.a, &red.g, &red.q) {
         Ok(x) => x,
         Err(e) => return Err(diagnose(&red, Kind::Care, e)),
     };

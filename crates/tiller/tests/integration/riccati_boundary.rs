@@ -9,9 +9,9 @@
 //! q = −1 (x = 1, closed-loop pole 2/(1 + x) = 1); at q = −1 + δ the stabilising root is
 //! x = ((2 + δ) + √(8δ + δ²))/2, the pole 1 − √(δ/2) to first order.
 
-use tiller::RiccatiError;
 use tiller::linalg::{diag, from_rows};
 use tiller::riccati::{care, dare};
+use tiller::{Mat, RiccatiError};
 
 fn carex25(eps: f64) -> Result<tiller::riccati::Solution, RiccatiError> {
     let a = from_rows(&[vec![3.0 - eps, 1.0], vec![4.0, 2.0 - eps]]).unwrap();
@@ -90,5 +90,51 @@ fn a_double_eigenvalue_on_the_unit_circle_is_refused() {
             s.x[(0, 0)]
         );
         assert!((s.poles[0].re - 2.0 / (1.0 + x)).abs() < 1e-6);
+    }
+}
+
+/// CAREX 2.6 (Petkov, Christov and Konstantinov 1987; Benner, Laub and Mehrmann 1995,
+/// example 2.6): an increasingly badly scaled Hamiltonian as ε grows. With
+/// V = I − (2/3)·11ᵀ (symmetric and orthogonal), A = V diag(ε, 2ε, 3ε) V, B = I,
+/// R = ε I (G = I/ε), Q = V diag(1/ε, 1, ε) V, the solution is
+/// X = V diag(ε² + √(ε⁴ + 1), 2ε² + √(4ε⁴ + ε), 3ε² + ε√(9ε² + 1)) V.
+/// A, B, Q, R and the exact X of a CARE.
+type Care = (Mat<f64>, Mat<f64>, Mat<f64>, Mat<f64>, Mat<f64>);
+
+fn carex26(eps: f64) -> Care {
+    let v = Mat::<f64>::from_fn(3, 3, |i, j| if i == j { 1.0 / 3.0 } else { -2.0 / 3.0 });
+    let d = |x: [f64; 3]| Mat::<f64>::from_fn(3, 3, |i, j| if i == j { x[i] } else { 0.0 });
+    let a = &v * d([eps, 2.0 * eps, 3.0 * eps]) * &v;
+    let q = &v * d([1.0 / eps, 1.0, eps]) * &v;
+    let e2 = eps * eps;
+    let x =
+        &v * d([
+            e2 + (e2 * e2 + 1.0).sqrt(),
+            2.0 * e2 + (4.0 * e2 * e2 + eps).sqrt(),
+            3.0 * e2 + eps * (9.0 * e2 + 1.0).sqrt(),
+        ]) * &v;
+    (
+        a,
+        Mat::<f64>::identity(3, 3),
+        q,
+        tiller::linalg::scale(eps, Mat::<f64>::identity(3, 3).as_ref()),
+        x,
+    )
+}
+
+#[test]
+fn carex_2_6_badly_scaled_solves_to_full_accuracy_with_scaling() {
+    // ‖X‖ from 6 to 6·10¹⁴; unscaled, ε = 10⁷ failed its residual check (1.0e-8).
+    for eps in [1.0, 1e2, 1e4, 1e6, 1e7] {
+        let (a, b, q, r, x) = carex26(eps);
+        let s = care(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref())
+            .unwrap_or_else(|e| panic!("ε = {eps:e}: {e}"));
+        let err = (&s.x - &x).norm_l2() / x.norm_l2();
+        assert!(err <= 1e-13, "ε = {eps:e}: relative error {err:e}");
+        assert!(
+            s.report.rel_residual <= 1e-13,
+            "ε = {eps:e}: relative residual {:e}",
+            s.report.rel_residual
+        );
     }
 }
