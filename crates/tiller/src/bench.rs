@@ -124,6 +124,8 @@ pub struct DareRow {
     pub timing: Timing,
     /// Relative residual of the solution.
     pub rel_residual: f64,
+    /// The reported forward-error bound on X.
+    pub forward_error_bound: f64,
 }
 
 /// Times the robust DARE at n = 4, 16, 64, 256.
@@ -147,6 +149,7 @@ pub fn bench_dare(budget_s: f64) -> Vec<DareRow> {
                 m: p.b.ncols(),
                 timing,
                 rel_residual: sol.report.rel_residual,
+                forward_error_bound: sol.report.forward_error_bound,
             }
         })
         .collect()

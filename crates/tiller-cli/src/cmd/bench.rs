@@ -71,22 +71,23 @@ pub fn run(only: Option<&str>, budget: f64) -> Result<Output, CliError> {
         );
         let _ = writeln!(
             t,
-            "{:>6} {:>4} {:>14} {:>14} {:>7} {:>12}",
-            "n", "m", "median (ms)", "min (ms)", "reps", "residual"
+            "{:>6} {:>4} {:>14} {:>14} {:>7} {:>12} {:>12}",
+            "n", "m", "median (ms)", "min (ms)", "reps", "residual", "error bound"
         );
         let mut arr = Vec::new();
         for r in rows {
             let _ = writeln!(
                 t,
-                "{:>6} {:>4} {:>14.4} {:>14.4} {:>7} {:>12.2e}",
+                "{:>6} {:>4} {:>14.4} {:>14.4} {:>7} {:>12.2e} {:>12.2e}",
                 r.n,
                 r.m,
                 r.timing.median_s * 1e3,
                 r.timing.min_s * 1e3,
                 r.timing.reps,
-                r.rel_residual
+                r.rel_residual,
+                r.forward_error_bound
             );
-            arr.push(json!({"n": r.n, "m": r.m, "median_s": out::num(r.timing.median_s), "min_s": out::num(r.timing.min_s), "reps": r.timing.reps, "rel_residual": out::num(r.rel_residual)}));
+            arr.push(json!({"n": r.n, "m": r.m, "median_s": out::num(r.timing.median_s), "min_s": out::num(r.timing.min_s), "reps": r.timing.reps, "rel_residual": out::num(r.rel_residual), "forward_error_bound": out::num(r.forward_error_bound)}));
         }
         json.insert("dare".into(), Value::Array(arr));
     }

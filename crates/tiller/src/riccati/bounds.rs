@@ -18,7 +18,7 @@
 //! ‖X − X̂‖₂/‖X̂‖₂ ≤ ‖E⁻¹‖² ‖P‖ (‖F(X̂)‖ + e)/‖X̂‖₂, with F(X̂) the computed residual and e a
 //! bound on the rounding error committed in computing it.
 //!
-//! Where a CARE's residual is known in double-double (refine.rs), the bound is sharpened
+//! Where the residual is known in double-double (refine.rs), the bound is sharpened
 //! to twice the next Newton correction (see [`estimate`]).
 //!
 //! Both err on the safe side and cost a few matrix products: every factor of a numerator
@@ -43,14 +43,17 @@ pub(super) const MAX_DOUBLINGS: usize = 64;
 pub(super) const TAIL: f64 = 0.5;
 
 /// Upper bounds of ‖P(I)‖₂ and ‖P(D)‖₂ (D diagonal, given by its diagonal `d`) for the
-/// Stein map P(W) = Σⱼ (Ãᵀ)ʲ W Ãʲ: the squared Smith sums Y = Σ_{j<2ᵏ} (Ãʲ)ᵀ W Ãʲ are
-/// stopped once t = ‖Ã^(2ᵏ)‖_F² ≤ [`TAIL`], and since P(W) = Y + (Ã^(2ᵏ))ᵀ P(W) Ã^(2ᵏ),
-/// ‖P(W)‖₂ ≤ ‖Y‖_F/(1 − t) for W ≥ 0. None when the powers do not decay (the closed loop
-/// is not stable) or overflow.
-fn stein_pair(ac: MatRef<f64>, d: &[f64]) -> Option<(f64, f64)> {
+/// Stein map P(W) = Σⱼ (Ãᵀ)ʲ W Ãʲ, and with `f` of ‖P(F)‖₂: the squared Smith sums
+/// Y = Σ_{j<2ᵏ} (Ãʲ)ᵀ W Ãʲ are stopped once t = ‖Ã^(2ᵏ)‖_F² ≤ [`TAIL`], and since
+/// P(W) = Y + (Ã^(2ᵏ))ᵀ P(W) Ã^(2ᵏ), ‖P(W)‖₂ ≤ ‖Y‖_F/(1 − t) for any W. None when the
+/// powers do not decay (the closed loop is not stable) or overflow.
+fn stein_pair(ac: MatRef<f64>, d: &[f64], f: Option<&Mat<f64>>) -> Option<(f64, f64, Option<f64>)> {
     let n = ac.nrows();
-    let mut y1 = Mat::<f64>::identity(n, n);
-    let mut y2 = Mat::<f64>::from_fn(n, n, |i, j| if i == j { d[i] } else { 0.0 });
+    let mut ys = vec![
+        Mat::<f64>::identity(n, n),
+        Mat::<f64>::from_fn(n, n, |i, j| if i == j { d[i] } else { 0.0 }),
+    ];
+    ys.extend(f.cloned());
     let mut p = ac.to_owned();
     // Buffers allocated once (the doubling's own style).
     let (mut yp, mut inc, mut p2) = (
@@ -64,22 +67,23 @@ fn stein_pair(ac: MatRef<f64>, d: &[f64]) -> Option<(f64, f64)> {
             return None;
         }
         if t <= TAIL {
-            let f = 1.0 / (1.0 - t);
-            return Some((norm_fro(y1.as_ref()) * f, norm_fro(y2.as_ref()) * f));
+            let bound = |y: &Mat<f64>| norm_fro(y.as_ref()) / (1.0 - t);
+            return Some((bound(&ys[0]), bound(&ys[1]), ys.get(2).map(bound)));
         }
-        if step == 0 {
-            // Y₁ = I and Y₂ = D: the first terms are PᵀP and PᵀDP, one product each.
-            mul(inc.as_mut(), p.transpose(), p.as_ref());
-            y1 += &inc;
-            let dp = Mat::<f64>::from_fn(n, n, |i, j| d[i] * p[(i, j)]);
-            mul(inc.as_mut(), p.transpose(), dp.as_ref());
-            y2 += &inc;
-        } else {
-            for y in [&mut y1, &mut y2] {
-                mul(yp.as_mut(), y.as_ref(), p.as_ref());
-                mul(inc.as_mut(), p.transpose(), yp.as_ref());
-                *y += &inc;
+        for (i, y) in ys.iter_mut().enumerate() {
+            match (step, i) {
+                // Y₁ = I and Y₂ = D: the first terms are PᵀP and PᵀDP, one product each.
+                (0, 0) => mul(inc.as_mut(), p.transpose(), p.as_ref()),
+                (0, 1) => {
+                    let dp = Mat::<f64>::from_fn(n, n, |i, j| d[i] * p[(i, j)]);
+                    mul(inc.as_mut(), p.transpose(), dp.as_ref());
+                }
+                _ => {
+                    mul(yp.as_mut(), y.as_ref(), p.as_ref());
+                    mul(inc.as_mut(), p.transpose(), yp.as_ref());
+                }
             }
+            *y += &inc;
         }
         mul(p2.as_mut(), p.as_ref(), p.as_ref());
         std::mem::swap(&mut p, &mut p2);
@@ -111,9 +115,7 @@ fn lyap_pair(ac: MatRef<f64>, d: &[f64], f: Option<&Mat<f64>>) -> Option<(f64, f
     let eye = Mat::<f64>::identity(n, n);
     let dm = Mat::<f64>::from_fn(n, n, |i, j| if i == j { d[i] } else { 0.0 });
     let mut rhs = vec![eye.as_ref(), dm.as_ref()];
-    if let Some(f) = f {
-        rhs.push(f.as_ref());
-    }
+    rhs.extend(f.map(|f| f.as_ref()));
     let z = linalg::lyap_many(ac.transpose(), &rhs).ok()?;
     let third = z.get(2).map(|m| norm_fro(m.as_ref()));
     Some((norm_fro(z[0].as_ref()), norm_fro(z[1].as_ref()), third))
@@ -312,10 +314,10 @@ pub(super) fn row_bounds<V: View>(
 /// with gain `k`, computed residual `res` and the reciprocal condition `rcond` of the
 /// matrix inverted in the gain. Infinite when a solve fails.
 ///
-/// `res_dd`, the CARE's residual of `x` evaluated in double-double (refine.rs), allows the
+/// `res_dd`, the residual of `x` evaluated in double-double (refine.rs), allows the
 /// sharper figure 2‖P(F)‖/‖X‖ — twice the next Newton correction, F being known to about
-/// ε² of the terms — plus ε times the bound for the rounding of that evaluation; the
-/// smaller of the two figures is reported.
+/// ε² of the terms — plus 2nε times the first-order bound for the rounding of that
+/// evaluation; the smaller of the two figures is reported.
 pub(super) fn estimate(
     kind: Kind,
     p: &Parts,
@@ -354,7 +356,7 @@ pub(super) fn estimate(
     };
     row_bounds(&terms, &mut r, &mut t1, &mut t2, &mut t3);
     let pair = match kind {
-        Kind::Dare => stein_pair(ac.as_ref(), &r).map(|(a, b)| (a, b, None)),
+        Kind::Dare => stein_pair(ac.as_ref(), &r, res_dd),
         Kind::Care => lyap_pair(ac.as_ref(), &r, res_dd),
     };
     let Some((p_norm, pd_norm, pf_norm)) = pair else {
@@ -379,9 +381,10 @@ pub(super) fn estimate(
     let mut forward_error_bound = ferr_from(ei2, n, pd_norm, x_norm);
     if let Some(pf) = pf_norm {
         // Twice the Newton correction: Kantorovich's bound on the distance to the solution
-        // from a point whose Newton step is that long.
-        let sharp =
-            2.0 * ei2 * pf / x_norm.max(f64::MIN_POSITIVE) + f64::EPSILON * forward_error_bound;
+        // from a point whose Newton step is that long. The double-double residual's own
+        // error, γₙ² of the terms where the majorant counts γₙ, adds 2nε of it.
+        let sharp = 2.0 * ei2 * pf / x_norm.max(f64::MIN_POSITIVE)
+            + 2.0 * n as f64 * f64::EPSILON * forward_error_bound;
         forward_error_bound = forward_error_bound.min(sharp);
     }
     Bounds::finite(condition, forward_error_bound)

@@ -20,7 +20,9 @@
 //! a failure is diagnosed (not stabilisable, not detectable, eigenvalues on the boundary)
 //! and returned as an error, never as a silent wrong X.
 
+mod boundary;
 mod bounds;
+mod dd;
 mod laub;
 mod refine;
 mod residual;
@@ -34,6 +36,10 @@ use crate::c64;
 use crate::error::RiccatiError;
 use crate::linalg::{self, Lu};
 use crate::lti::fmt_complex;
+use boundary::{
+    boundary_gap, boundary_names, boundary_threshold, near_boundary_eigenvalue,
+    threshold_from_norms,
+};
 use faer::linalg::solvers::Solve;
 use faer::{Mat, MatRef};
 use residual::{care_residual, dare_residual};
@@ -154,7 +160,7 @@ pub struct Solution {
     pub report: Report,
 }
 
-#[derive(Clone, Copy, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Kind {
     Dare,
     Care,
@@ -284,7 +290,7 @@ fn validate(p: &Problem, o: &Options) -> Result<(Problem, Vec<String>)> {
 
 /// The stack-matrix path for small DAREs without S and E; `None` sends the problem to the
 /// general path (too large, or a failure that the general path diagnoses).
-fn dare_small(p: &Problem, o: &Options) -> Result<Option<Solution>> {
+fn dare_small(p: &Problem, o: &Options) -> Result<Option<small::Outcome>> {
     let (n, m) = (p.a.nrows(), p.b.ncols());
     if o.method != Method::Robust || p.s.is_some() || p.e.is_some() || !small::fits(n, m) {
         return Ok(None);
@@ -409,31 +415,6 @@ fn diagnose(red: &Reduced, kind: Kind, fallback: RiccatiError) -> RiccatiError {
     fallback
 }
 
-/// What the boundary test names: the matrix and its boundary.
-fn boundary_names(kind: Kind) -> (&'static str, &'static str) {
-    match kind {
-        Kind::Dare => ("symplectic pencil", "unit circle"),
-        Kind::Care => ("Hamiltonian matrix", "imaginary axis"),
-    }
-}
-
-/// The eigenvalue of the Hamiltonian (CARE) or of the symplectic matrix (DARE, A
-/// invertible) nearest the boundary, its distance and the threshold, when it is within
-/// [`boundary_threshold`].
-fn near_boundary_eigenvalue(red: &Reduced, kind: Kind) -> Option<(c64, f64, f64)> {
-    let m = match kind {
-        Kind::Care => laub::hamiltonian(&red.a, &red.g, &red.q),
-        Kind::Dare => laub::symplectic(&red.a, &red.g, &red.q).ok()?,
-    };
-    let ev = linalg::eigenvalues(m.as_ref()).ok()?;
-    let tau = boundary_threshold(kind, red.a.as_ref(), red.g.as_ref(), red.q.as_ref());
-    ev.iter()
-        .map(|&z| (z, boundary_gap(kind, z).abs()))
-        .min_by(|a, b| a.1.total_cmp(&b.1))
-        .filter(|&(_, d)| d < tau)
-        .map(|(z, d)| (z, d, tau))
-}
-
 fn finish(
     p: &Problem,
     red: Reduced,
@@ -491,7 +472,18 @@ fn finish(
         ));
     }
     let rcond = linalg::rcond(kden.as_ref());
-    let mut poles = closed_loop(p, &k)?;
+    // The double-double residual (refine.rs) needs only X: from n = 32 on it runs beside
+    // the closed-loop eigenvalues, which cost more, on the second core.
+    let dd = refine::applies(p, method == Method::Robust);
+    let (poles, f_dd) = if dd && n >= refine::PARALLEL_FROM {
+        rayon::join(|| closed_loop(p, &k), || refine::residual_dd(p, kind, &x))
+    } else {
+        (
+            closed_loop(p, &k),
+            dd.then(|| refine::residual_dd(p, kind, &x)).flatten(),
+        )
+    };
+    let poles = poles?;
     let bad = poles
         .iter()
         .copied()
@@ -531,35 +523,6 @@ fn finish(
         };
         return Err(diagnose(&red, kind, fallback));
     }
-    // A CARE whose terms cancel far below their size: one more Newton step, on the
-    // residual evaluated in double-double, kept when that residual drops
-    // and the closed loop stays clear of the boundary (refine.rs).
-    let fdd = |x: &Mat<f64>| {
-        refine::care_residual_dd(red.a.as_ref(), red.g.as_ref(), red.q.as_ref(), x.as_ref())
-    };
-    let dd = kind == Kind::Care
-        && method == Method::Robust
-        && p.s.is_none()
-        && p.e.is_none()
-        && n <= refine::MAX_N;
-    if dd {
-        let f0 = fdd(&x);
-        if let Some(dx) = newton_step(p, &k, &f0, kind) {
-            let x1 = sym((&x + &dx).as_ref());
-            // The double-double residual is of the equation with G = BR⁻¹Bᵀ as formed; with
-            // an ill-conditioned R that differs from the given one by κ(R)·ε, so the step
-            // must not raise the residual of the given equation either.
-            if linalg::norm_fro(fdd(&x1).as_ref()) < linalg::norm_fro(f0.as_ref())
-                // (The matrix inverted in the CARE's gain is R: rcond stays.)
-                && let Ok((res1, rel1, k1, _)) = resid(&x1)
-                && rel1 <= rel.max(NEWTON_FROM)
-                && let Ok(poles1) = closed_loop(p, &k1)
-                && poles1.iter().all(|&z| boundary_gap(kind, z) >= tau)
-            {
-                (x, res, rel, k, poles, refined) = (x1, res1, rel1, k1, poles1, true);
-            }
-        }
-    }
     if rel.is_nan() || rel > MAX_REL_RESIDUAL {
         return Err(diagnose(
             &red,
@@ -569,12 +532,42 @@ fn finish(
             )),
         ));
     }
-    // The sharper bound from the double-double residual needs that residual to be of the
-    // given equation: G formed exactly.
-    let f_dd =
-        (dd && refine::g_is_exact(red.b.as_ref(), red.r.as_ref(), red.g.as_ref())).then(|| fdd(&x));
-    let parts = bounds::Parts::of(p, &red);
-    let b = bounds::estimate(kind, &parts, &x, &k, &res, rcond, f_dd.as_ref());
+    // Where the terms may cancel far below their size, the residual evaluated in
+    // double-double sharpens the bound (refine.rs). The CARE also takes a Newton step on
+    // it; the DARE does not: the step's Stein solve, second residual and second set of
+    // closed-loop eigenvalues would add about 70 % to the solve at n = 64.
+    let mut cur = refine::Current {
+        x,
+        res,
+        rel,
+        k,
+        poles,
+        refined,
+    };
+    let f_dd = match (f_dd, kind) {
+        (Some(f0), Kind::Care) => {
+            let resid1 = |x1: &Mat<f64>| resid(x1).ok().map(|(r, rel, k, _)| (r, rel, k));
+            Some(refine::step(p, kind, &mut cur, tau, resid1, f0))
+        }
+        (f_dd, _) => f_dd,
+    };
+    let b = bounds::estimate(
+        kind,
+        &bounds::Parts::of(p, &red),
+        &cur.x,
+        &cur.k,
+        &cur.res,
+        rcond,
+        f_dd.as_ref(),
+    );
+    let refine::Current {
+        x,
+        k,
+        poles,
+        rel,
+        refined,
+        ..
+    } = cur;
     let report = Report {
         method,
         rel_residual: rel,
@@ -592,47 +585,6 @@ fn finish(
         poles,
         report,
     })
-}
-
-/// How far a closed-loop pole is inside the stability region: −Re λ (CARE) or 1 − |z|
-/// (DARE).
-fn boundary_gap(kind: Kind, z: c64) -> f64 {
-    match kind {
-        Kind::Care => -z.re,
-        Kind::Dare => 1.0 - z.norm(),
-    }
-}
-
-/// The distance to the boundary below which a closed-loop pole counts as on it: √ε times
-/// the scale of the Hamiltonian H = [[A, −G], [−Q, −Aᵀ]] (CARE: its norm once balanced by
-/// a diagonal similarity, which moves no eigenvalue) or of the symplectic pencil
-/// L = [[A, 0], [−Q, I]], M = [[I, G], [0, Aᵀ]] (DARE: max(‖A‖₁, ‖A‖∞) + √(‖G‖₁‖Q‖₁), at
-/// least 1, its norm once X is scaled so that G and Q weigh alike). A defective eigenvalue
-/// on the boundary (a Jordan block, the case of a double eigenvalue there) splits under a
-/// perturbation of size ε‖H‖ into eigenvalues about √(ε‖H‖·‖H‖) apart, which is this
-/// scale; a simple eigenvalue moves by ε‖H‖ times its condition only.
-fn boundary_threshold(kind: Kind, a: MatRef<f64>, g: MatRef<f64>, q: MatRef<f64>) -> f64 {
-    if kind == Kind::Care {
-        let h = laub::hamiltonian(&a.to_owned(), &g.to_owned(), &q.to_owned());
-        return f64::EPSILON.sqrt() * linalg::balanced_norm(h.as_ref());
-    }
-    threshold_from_norms(
-        kind,
-        linalg::norm1(a).max(linalg::norm1(a.transpose())),
-        linalg::norm1(g),
-        linalg::norm1(q),
-    )
-}
-
-/// [`boundary_threshold`] from max(‖A‖₁, ‖A‖∞), ‖G‖₁ and ‖Q‖₁.
-fn threshold_from_norms(kind: Kind, na: f64, ng: f64, nq: f64) -> f64 {
-    // G and Q enter as √(‖G‖‖Q‖): scaling X by ρ (Q → Q/ρ, G → ρG, a similarity of H)
-    // moves no eigenvalue, so neither may the threshold.
-    let scale = match kind {
-        Kind::Care => na + (ng * nq).sqrt(),
-        Kind::Dare => (na + (ng * nq).sqrt()).max(1.0),
-    };
-    f64::EPSILON.sqrt() * scale
 }
 
 /// One Newton correction: DARE, A_cᵀ Δ A_c − Eᵀ Δ E + F(X) = 0; CARE,
@@ -695,10 +647,15 @@ pub fn dare(a: MatRef<f64>, b: MatRef<f64>, q: MatRef<f64>, r: MatRef<f64>) -> R
 
 /// Solves the DARE of a [`Problem`].
 pub fn dare_with(p: &Problem, o: &Options) -> Result<Solution> {
-    if let Some(sol) = dare_small(p, o)? {
-        return Ok(sol);
+    match dare_small(p, o)? {
+        Some(small::Outcome::Solved(sol)) => Ok(sol),
+        Some(small::Outcome::Sharpen { x, iterations }) => {
+            let (p, warnings) = validate(p, o)?;
+            let red = reduce(&p, warnings)?;
+            finish(&p, red, Kind::Dare, Method::Robust, x, iterations)
+        }
+        None => dare_general(p, o),
     }
-    dare_general(p, o)
 }
 
 /// The general (heap-matrix) DARE path, for any size, S and E.
@@ -812,7 +769,14 @@ mod tests {
                     let fast = dare_small(&p, &o).unwrap();
                     let slow = dare_general(&p, &o);
                     match (fast, slow) {
-                        (Some(f), Ok(s)) => {
+                        // Handed on for the double-double step: the X handed on is the
+                        // general path's before that step.
+                        (Some(small::Outcome::Sharpen { x, .. }), Ok(s)) => {
+                            taken += 1;
+                            let scale = s.x.norm_max().max(1.0);
+                            assert!((&x - &s.x).norm_max() <= 1e-9 * scale);
+                        }
+                        (Some(small::Outcome::Solved(f)), Ok(s)) => {
                             taken += 1;
                             let scale = s.x.norm_max().max(1.0);
                             assert!(

@@ -12,6 +12,18 @@ use crate::c64;
 use crate::linalg::small::{CAP, Small, SmallLu, eigenvalues};
 use faer::MatRef;
 
+/// What the stack path gives back.
+pub(super) enum Outcome {
+    /// The verified solution.
+    Solved(Solution),
+    /// A verified X whose first-order bound is loose: the general path's `finish` takes it
+    /// on (the double-double step), without solving again.
+    Sharpen {
+        x: faer::Mat<f64>,
+        iterations: usize,
+    },
+}
+
 /// Iteration cap of the doubling (as the general path).
 const MAX_ITER: usize = 60;
 
@@ -234,7 +246,7 @@ pub(super) fn dare(
     q: MatRef<f64>,
     r: MatRef<f64>,
     warnings: Vec<String>,
-) -> Option<Solution> {
+) -> Option<Outcome> {
     if a.nrows().max(b.ncols()) <= 4 {
         dare_in::<4>(a, b, q, r, warnings)
     } else {
@@ -248,7 +260,7 @@ fn dare_in<const C: usize>(
     q: MatRef<f64>,
     r: MatRef<f64>,
     warnings: Vec<String>,
-) -> Option<Solution> {
+) -> Option<Outcome> {
     let (a, b) = (Small::<C>::from_mat(a)?, Small::<C>::from_mat(b)?);
     let (q, r) = (
         Small::<C>::from_mat(q)?.sym(),
@@ -309,7 +321,14 @@ fn dare_in<const C: usize>(
     }
     let rc = rcond(&cur.kden);
     let b_est = bounds(&a, &b, &q, &g, &x, &cur, rc);
-    Some(Solution {
+    // A loose bound is sharpened by the general path's double-double step, from this X.
+    if b_est.forward_error_bound > super::refine::DARE_SHARPEN_FROM {
+        return Some(Outcome::Sharpen {
+            x: x.to_mat(),
+            iterations,
+        });
+    }
+    Some(Outcome::Solved(Solution {
         x: x.to_mat(),
         k: cur.k.to_mat(),
         poles: ev[..count].to_vec(),
@@ -324,5 +343,5 @@ fn dare_in<const C: usize>(
             refined,
             warnings,
         },
-    })
+    }))
 }

@@ -207,10 +207,10 @@ pub fn check(c: &Case, o: &Outcome) -> Option<String> {
             if e > *err {
                 return Some(format!("{name}: error {e:.1e} above {err:.0e}"));
             }
-            // The first-order bound holds on the true error, once the data's own rounding
-            // is allowed for (the closed form is of the exact data, the solver sees the
-            // stored one: up to κε more, κ the reported condition), and exceeds the larger
-            // of the error and κε by at most 10⁴.
+            // The bound holds on the true error, once the data's own rounding is allowed
+            // for (the closed form is of the exact data, the solver sees the stored one:
+            // up to κε more, κ the reported condition), and exceeds the larger of the
+            // error and ε by at most 10⁴.
             let data = r.condition * f64::EPSILON;
             let bound = r.forward_error_bound;
             if e > bound + data {
@@ -218,9 +218,9 @@ pub fn check(c: &Case, o: &Outcome) -> Option<String> {
                     "{name}: error {e:.1e} above the bound {bound:.1e} + κε {data:.1e}"
                 ));
             }
-            if bound > 1e4 * e.max(data).max(f64::EPSILON) {
+            if bound > 1e4 * e.max(f64::EPSILON) {
                 return Some(format!(
-                    "{name}: bound {bound:.1e} more than 10⁴ times the error {e:.1e} and κε {data:.1e}"
+                    "{name}: bound {bound:.1e} more than 10⁴ times the error {e:.1e} and ε"
                 ));
             }
             None
