@@ -33,8 +33,8 @@ pub const MAX_INTEGRATION_STEPS: f64 = 1e9;
 
 /// Most states of a model read from a file. The O(n³) analyses (poles, zeros, minimal
 /// realisation, ranks) take 1.8 s at this size for a SISO model on a 2-core machine
-/// (`tiller analyze`, release build); faer's QZ, which the zeros of a MIMO model use, did
-/// not finish in 10 minutes on the Rosenbrock pencil of a random 600-state model.
+/// (`tiller analyze`, release build) and 1.3 s for a random 2 × 2 MIMO one; they grow as
+/// n³, so 1000 states would take 10–15 s.
 pub const MAX_ORDER: usize = 500;
 
 /// Most whole samples of a delay (an exact sampled dead time, `input_delay`,

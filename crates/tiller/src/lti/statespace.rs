@@ -517,8 +517,9 @@ impl StateSpace {
     /// Transmission zeros of a minimal realisation, for square systems (m = p). A SISO
     /// model's are the eigenvalues of its zero dynamics (exact rank decisions on the Markov
     /// parameters, so a long delay chain's infinite zeros stay infinite); a MIMO model's
-    /// the finite generalised eigenvalues of the Rosenbrock pencil
-    /// ([[A, B], [C, D]], [[I, 0], [0, 0]]). See `lti/zeros.rs`.
+    /// by Emami-Naeini and Van Dooren's reduction of the system matrix
+    /// [[A − λI, B], [C, D]] to one with D square and invertible, the eigenvalues of
+    /// A − BD⁻¹C of the reduced system. See `lti/zeros.rs`.
     pub fn zeros(&self) -> Result<Vec<c64>> {
         if self.m() != self.p() {
             return Err(ModelError::NotSquare {
