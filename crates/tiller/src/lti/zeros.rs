@@ -189,19 +189,11 @@ mod tests {
 
     #[test]
     fn zero_dynamics_agree_with_the_pencil_on_random_siso_models() {
-        let mut seed = 7u64;
-        let mut rnd = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
-        };
+        let mut g = Lcg(7);
         for n in 1..=8 {
             for with_d in [false, true] {
-                let a = Mat::from_fn(n, n, |_, _| rnd());
-                let b = Mat::from_fn(n, 1, |_, _| rnd());
-                let c = Mat::from_fn(1, n, |_, _| rnd());
-                let d = Mat::from_fn(1, 1, |_, _| if with_d { rnd() } else { 0.0 });
+                let (a, b, c) = (g.mat(n, n), g.mat(n, 1), g.mat(1, n));
+                let d = Mat::from_fn(1, 1, |_, _| if with_d { g.next() } else { 0.0 });
                 let s = StateSpace::new(a, b, c, d, Domain::Continuous).unwrap();
                 let zd = sorted(siso_zeros(&s).unwrap().unwrap());
                 let zp = sorted(qz_zeros(&s).unwrap());
