@@ -163,25 +163,19 @@ pub fn parse_model(doc: &Doc) -> Result<ModelSpec, CliError> {
     } else {
         return Err(doc.err("model", "needs a state-space model (a, b, ...), a transfer function (num, den) or a physical plant (plant = ...)"));
     };
-    let model = with_delays(&t, model)?;
+    let (model, io_absorbed) = with_delays(&t, model)?;
     let noise = parse_noise(&t, &model, g.as_ref())?;
     // A plant sampled exactly by its own rule (fopdt with delay = "exact") is discrete
     // already: its `discretize` was the sample time.
     let presampled = model.domain().is_discrete() && t.has("plant");
-    let (model, continuous) = match t.table("discretize")? {
-        _ if presampled => (model, None),
+    let (model, continuous) = match discretize_spec(&t)? {
+        // (Channel delays absorbed column by column were sampled with their columns.)
+        _ if presampled || io_absorbed => (model, None),
         None => (model, None),
-        Some(dt) => {
-            dt.only(&["ts", "method", "prewarp"])?;
+        Some((ts, method)) => {
             if model.domain().is_discrete() {
                 return Err(t.err("discretize", "the model is already discrete"));
             }
-            let ts = dt
-                .sample_time("ts")?
-                .ok_or_else(|| dt.err("ts", "missing: discretize needs a sample time"))?;
-            let method = parse_method(&dt, "method", dt.string("method")?.unwrap_or("zoh"))?;
-            let method =
-                with_prewarp(method, dt.number("prewarp")?).map_err(|m| dt.err("prewarp", m))?;
             let sd = match &model {
                 Model::Ss(s) => Model::Ss(Box::new(
                     c2d(s, ts, method)
@@ -197,7 +191,11 @@ pub fn parse_model(doc: &Doc) -> Result<ModelSpec, CliError> {
         }
     };
     check_delay_lines(&t, &model)?;
-    let (model, g) = absorb(&t, model, g)?;
+    let (model, g) = if io_absorbed {
+        (model, g)
+    } else {
+        absorb(&t, model, g)?
+    };
     // Sizes only when units are given (a transfer matrix is realised for them).
     let sys_dims = (t.has("state_units") || t.has("output_units"))
         .then(|| model.to_ss().map(|s| (s.n(), s.p())).ok())
@@ -226,10 +224,27 @@ pub fn parse_model(doc: &Doc) -> Result<ModelSpec, CliError> {
     })
 }
 
+/// `discretize = { ts, method, prewarp }`: the sample time and method, when given.
+fn discretize_spec(t: &Table) -> Result<Option<(f64, Method)>, CliError> {
+    let Some(dt) = t.table("discretize")? else {
+        return Ok(None);
+    };
+    dt.only(&["ts", "method", "prewarp"])?;
+    let ts = dt
+        .sample_time("ts")?
+        .ok_or_else(|| dt.err("ts", "missing: discretize needs a sample time"))?;
+    let method = parse_method(&dt, "method", dt.string("method")?.unwrap_or("zoh"))?;
+    let method = with_prewarp(method, dt.number("prewarp")?).map_err(|m| dt.err("prewarp", m))?;
+    Ok(Some((ts, method)))
+}
+
 /// `input_delay`/`output_delay` (MATLAB's InputDelay/OutputDelay: seconds for a
 /// continuous model, whole samples for a discrete one) on the model; a transfer matrix
-/// given delays is realised as a state-space model to carry them.
-fn with_delays(t: &Table, model: Model) -> Result<Model, CliError> {
+/// given delays is realised as a state-space model to carry them. An `io_delay` that
+/// does not split into input and output delays is taken only with `absorb_delay = true`:
+/// then it becomes states column by column (`lti::absorb_io_delay`, each column sampled
+/// first when the model is continuous), and the flag returned says so.
+fn with_delays(t: &Table, model: Model) -> Result<(Model, bool), CliError> {
     let (input, output) = (t.vector("input_delay")?, t.vector("output_delay")?);
     let io = t.matrix("io_delay")?;
     if io.is_some() && (input.is_some() || output.is_some()) {
@@ -239,16 +254,90 @@ fn with_delays(t: &Table, model: Model) -> Result<Model, CliError> {
         ));
     }
     if input.is_none() && output.is_none() && io.is_none() {
-        return Ok(model);
+        return Ok((model, false));
     }
-    let s = model
-        .to_ss()
-        .and_then(|s| match &io {
-            Some(io) => s.with_io_delay(io.as_ref()),
-            None => s.with_delays(input, output),
-        })
-        .map_err(|e| CliError::at(&t.doc().file, "model", e))?;
-    Ok(Model::Ss(Box::new(s)))
+    let at_model = |e| CliError::at(&t.doc().file, "model", e);
+    let s = model.to_ss().map_err(at_model)?;
+    let split = match &io {
+        Some(io) => s.clone().with_io_delay(io.as_ref()),
+        None => s.clone().with_delays(input, output),
+    };
+    match (split, io) {
+        (Ok(s), _) => Ok((Model::Ss(Box::new(s)), false)),
+        (Err(tiller::ModelError::DelayNotRepresentable { why, .. }), Some(io))
+            if t.boolean("absorb_delay")?.unwrap_or(false) =>
+        {
+            absorb_channels(t, &s, io.as_ref(), &why).map(|m| (m, true))
+        }
+        (Err(tiller::ModelError::DelayNotRepresentable { why, .. }), Some(_)) => Err(t.err(
+            "io_delay",
+            format!("{why}; with absorb_delay = true the delays become states"),
+        )),
+        (Err(e), _) => Err(at_model(e)),
+    }
+}
+
+/// A non-splitting `io_delay` as states (see [`with_delays`]), its size checked first.
+fn absorb_channels(
+    t: &Table,
+    s: &tiller::lti::StateSpace,
+    io: tiller::MatRef<f64>,
+    why: &str,
+) -> Result<Model, CliError> {
+    if t.has("g") || t.has("noise") {
+        return Err(t.err(
+            "io_delay",
+            format!("{why}; absorbed column by column it has no states that g or [model.noise] could name"),
+        ));
+    }
+    let spec = discretize_spec(t)?;
+    let ts = match (s.domain(), spec) {
+        (tiller::lti::Domain::Discrete(_), None) => 1.0,
+        (tiller::lti::Domain::Discrete(_), Some(_)) => {
+            return Err(t.err("discretize", "the model is already discrete"));
+        }
+        (_, Some((ts, _))) => ts,
+        (_, None) => {
+            return Err(t.err(
+                "absorb_delay",
+                "a continuous delay has no finite realisation: add discretize = { ts = .., method = \"zoh\" } (or use pade)",
+            ));
+        }
+    };
+    // At most m copies of the states and one chain state per sample of every channel.
+    let samples: f64 = (0..io.nrows())
+        .flat_map(|i| (0..io.ncols()).map(move |j| io[(i, j)] / ts))
+        .sum();
+    if !samples.is_finite() || samples > super::limits::MAX_ORDER as f64 {
+        return Err(t.err(
+            "io_delay",
+            format!(
+                "{samples} samples of delay as states are more than the {} allowed",
+                super::limits::MAX_ORDER
+            ),
+        ));
+    }
+    super::limits::check_order(t, "io_delay", s.m() * s.n() + samples as usize)?;
+    let at = |key: &str| {
+        let key = t.key(key);
+        move |e| CliError::at(&t.doc().file, &key, e)
+    };
+    let cols = tiller::lti::columns_with_io_delay(s, io).map_err(at("io_delay"))?;
+    let cols = match spec {
+        None => cols,
+        Some((ts, method)) => cols
+            .iter()
+            .map(|c| c2d(c, ts, method))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(at("discretize"))?,
+    };
+    let cols = cols
+        .iter()
+        .map(tiller::lti::absorb_delay)
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(at("io_delay"))?;
+    let sum = tiller::lti::sum_columns(&cols).map_err(at("io_delay"))?;
+    Ok(Model::Ss(Box::new(sum)))
 }
 
 /// The discrete model's delays against the delay-line cap (after any `discretize`).

@@ -211,13 +211,80 @@ fn delays_are_model_attributes() {
     rejects(
         "tfm_io_bad.toml",
         &tfm("[[1.0, 0.0], [0.0, 1.0]]"),
-        "model: ioDelay: entry (0, 1) = 0 does not split into output delay 1 + input delay 0",
+        "model.io_delay: entry (0, 1) = 0 does not split into output delay 1 + input delay 0",
+    );
+    // With absorb_delay the same matrix becomes states, column by column; but only on a
+    // model that can be sampled, and not with a noise model that would need its states.
+    rejects(
+        "tfm_io_cont.toml",
+        &format!("{}absorb_delay = true\n", tfm("[[1.0, 0.0], [0.0, 1.0]]")),
+        "model.absorb_delay: a continuous delay has no finite realisation",
+    );
+    rejects(
+        "ss_io_noise.toml",
+        "[model]\na = [[-1.0, 0.0], [0.0, -2.0]]\nb = [[1.0, 0.0], [0.0, 1.0]]\nc = [[1.0, 1.0], [1.0, 1.0]]\nio_delay = [[1.0, 0.0], [0.0, 1.0]]\nabsorb_delay = true\ng = [[1.0], [1.0]]\ndiscretize = { ts = 0.5 }\n",
+        "no states that g or [model.noise] could name",
+    );
+    rejects(
+        "tfm_io_huge.toml",
+        &format!(
+            "{}absorb_delay = true\ndiscretize = {{ ts = 0.001 }}\n",
+            tfm("[[1.0, 0.0], [0.0, 1.0]]")
+        ),
+        "model.io_delay: 2000 samples of delay as states are more than the 500 allowed",
     );
     rejects(
         "neg_delay.toml",
         "[model]\na = [[-1.0]]\nb = [[1.0]]\nc = [[1.0]]\ninput_delay = [-1]\n",
         "model: input_delay[0] = -1: a delay must be finite and >= 0",
     );
+}
+
+/// Wood and Berry's column: dead times that do not split, absorbed column by column.
+/// Each channel's step is K(1 − e^(−(k − d)/τ)) from k = d + 1 on (ZOH of a lag, d
+/// whole samples of dead time), exactly; the DC gain is the published gain matrix.
+#[test]
+fn wood_berry_dead_times_that_do_not_split() {
+    let f = "examples/wood_berry_step.toml";
+    let a = json_of(&["analyze", f, "--json"]);
+    assert_eq!(
+        a["n"].as_u64(),
+        Some(14),
+        "2 + 2 lag states, 1 + 6 + 3 delay states"
+    );
+    close(
+        &a["dcgain"],
+        &[&[12.8, -18.9], &[6.6, -19.4]],
+        1e-12,
+        0.0,
+        "dcgain",
+    );
+    let dir = scratch("wood_berry");
+    let csv = dir.join("wb.csv");
+    let r = tiller(&["simulate", f, "--csv", csv.to_str().unwrap()]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let cols = columns(&csv);
+    // (column, gain, time constant, dead time)
+    for (col, k, tau, d) in [
+        ("y_0_u_0", 12.8, 16.7, 1.0),
+        ("y_0_u_1", -18.9, 21.0, 3.0),
+        ("y_1_u_0", 6.6, 10.9, 7.0),
+        ("y_1_u_1", -19.4, 14.4, 3.0),
+    ] {
+        for (k_s, v) in cols[col].iter().enumerate() {
+            let t = k_s as f64;
+            let want = if t <= d {
+                0.0
+            } else {
+                k * (1.0 - (-(t - d) / tau).exp())
+            };
+            let got: f64 = v.parse().unwrap();
+            assert!(
+                (got - want).abs() < 1e-12 * k.abs(),
+                "{col} at t = {t}: {got} against {want}"
+            );
+        }
+    }
 }
 
 #[test]

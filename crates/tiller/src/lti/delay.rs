@@ -120,3 +120,208 @@ pub fn absorb_delay(sys: &StateSpace) -> Result<StateSpace> {
         Some(sys.output_names().to_vec()),
     )
 }
+
+/// The columns of a model whose channel delays `io` (p × m, MATLAB's `ioDelay`: seconds
+/// when continuous, whole samples when discrete) need not split into input and output
+/// delays: column j is the rational part seen from input j alone (its minimal
+/// realisation) with the input delay minᵢ io_ij and the output delays io_ij − min, which
+/// always split. The model is their sum over the inputs ([`sum_columns`]); each column can
+/// be sampled (`c2d`) and absorbed on its own.
+pub fn columns_with_io_delay(sys: &StateSpace, io: faer::MatRef<f64>) -> Result<Vec<StateSpace>> {
+    let (m, p) = (sys.m(), sys.p());
+    if io.nrows() != p || io.ncols() != m {
+        return Err(ModelError::Shape {
+            name: "ioDelay",
+            expected: format!("{p}x{m} (outputs x inputs)"),
+            rows: io.nrows(),
+            cols: io.ncols(),
+        });
+    }
+    let total = sys.io_delay();
+    (0..m)
+        .map(|j| {
+            let col = StateSpace::new(
+                sys.a().to_owned(),
+                sys.b().subcols(j, 1).to_owned(),
+                sys.c().to_owned(),
+                sys.d().subcols(j, 1).to_owned(),
+                sys.domain(),
+            )?
+            .with_names(
+                Some(sys.state_names().to_vec()),
+                Some(vec![sys.input_names()[j].clone()]),
+                Some(sys.output_names().to_vec()),
+            )?;
+            let col = super::minreal(&col, None)?;
+            let d: Vec<f64> = (0..p).map(|i| total[(i, j)] + io[(i, j)]).collect();
+            let first = d.iter().copied().fold(f64::INFINITY, f64::min);
+            col.with_delays(
+                Some(vec![first]),
+                Some(d.iter().map(|&v| v - first).collect()),
+            )
+        })
+        .collect()
+}
+
+/// The model whose input j drives `cols[j]` (single-input models without delays, all with
+/// the same outputs and domain) and whose outputs are the columns' outputs summed: states
+/// side by side, each named after its column's input when there are several.
+pub fn sum_columns(cols: &[StateSpace]) -> Result<StateSpace> {
+    let Some(first) = cols.first() else {
+        return Err(ModelError::NoChannels);
+    };
+    let (p, domain) = (first.p(), first.domain());
+    if let Some(c) = cols
+        .iter()
+        .find(|c| c.m() != 1 || c.p() != p || c.domain() != domain || c.has_delay())
+    {
+        return Err(ModelError::Shape {
+            name: "sum_columns",
+            expected: format!("single-input columns with {p} outputs, {domain:?}, no delays"),
+            rows: c.p(),
+            cols: c.m(),
+        });
+    }
+    let m = cols.len();
+    let n: usize = cols.iter().map(|c| c.n()).sum();
+    let (mut a, mut b) = (Mat::<f64>::zeros(n, n), Mat::<f64>::zeros(n, m));
+    let (mut c, mut d) = (Mat::<f64>::zeros(p, n), Mat::<f64>::zeros(p, m));
+    let mut names = Vec::with_capacity(n);
+    let mut k = 0;
+    for (j, col) in cols.iter().enumerate() {
+        let nj = col.n();
+        for r in 0..nj {
+            for s in 0..nj {
+                a[(k + r, k + s)] = col.a()[(r, s)];
+            }
+            b[(k + r, j)] = col.b()[(r, 0)];
+        }
+        for i in 0..p {
+            for s in 0..nj {
+                c[(i, k + s)] = col.c()[(i, s)];
+            }
+            d[(i, j)] = col.d()[(i, 0)];
+        }
+        let u = &col.input_names()[0];
+        names.extend(col.state_names().iter().map(|x| {
+            if m > 1 {
+                format!("{x}[{u}]")
+            } else {
+                x.clone()
+            }
+        }));
+        k += nj;
+    }
+    let inputs = cols.iter().map(|c| c.input_names()[0].clone()).collect();
+    StateSpace::new(a, b, c, d, domain)?.with_names(
+        Some(names),
+        Some(inputs),
+        Some(first.output_names().to_vec()),
+    )
+}
+
+/// [`absorb_delay`] for channel delays `io` (p × m whole samples) that need not split into
+/// input and output delays (they would need MATLAB's internal delays): the columns of
+/// [`columns_with_io_delay`], each absorbed, summed. Exact, with the states of each
+/// column's minimal realisation and its delay chains.
+///
+/// ```
+/// use tiller::lti::{absorb_io_delay, Domain, StateSpace};
+/// use tiller::linalg::diag;
+/// // Two decoupled lags, the off-diagonal delay pattern [[1, 3], [4, 0]] does not split.
+/// let g = StateSpace::new(diag(&[0.5, 0.8]), diag(&[1.0, 1.0]), tiller::Mat::from_fn(2, 2, |_, _| 1.0), diag(&[0.0, 0.0]), Domain::Discrete(1.0))?;
+/// let io = tiller::Mat::from_fn(2, 2, |i, j| [[1.0, 3.0], [4.0, 0.0]][i][j]);
+/// let h = absorb_io_delay(&g, io.as_ref())?;
+/// assert!(!h.has_delay());
+/// // y2 answers u1 after 4 samples of delay and 1 of the lag.
+/// let tr = tiller::sim::step_response(&h, 0, 7).unwrap();
+/// let y2: Vec<f64> = tr.y.chunks(2).map(|y| y[1]).collect();
+/// assert_eq!(&y2[..6], &[0.0, 0.0, 0.0, 0.0, 0.0, 1.0]);
+/// # Ok::<(), tiller::ModelError>(())
+/// ```
+pub fn absorb_io_delay(sys: &StateSpace, io: faer::MatRef<f64>) -> Result<StateSpace> {
+    let cols = columns_with_io_delay(sys, io)?
+        .iter()
+        .map(absorb_delay)
+        .collect::<Result<Vec<_>>>()?;
+    sum_columns(&cols)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_channel_answers_after_its_own_delay() {
+        // A coupled 3-state, 2 × 2 model with Wood and Berry's delay pattern in samples,
+        // [[1, 3], [7, 3]] (1 + 3 ≠ 3 + 7: no input/output split), against each channel's
+        // own step response shifted by its delay.
+        let a = crate::linalg::from_rows(&[
+            vec![0.6, 0.2, 0.0],
+            vec![-0.1, 0.7, 0.1],
+            vec![0.0, 0.3, 0.5],
+        ])
+        .unwrap();
+        let b =
+            crate::linalg::from_rows(&[vec![1.0, 0.0], vec![0.5, -0.4], vec![0.0, 1.0]]).unwrap();
+        let c = crate::linalg::from_rows(&[vec![1.0, 0.0, 0.3], vec![0.2, -1.0, 1.0]]).unwrap();
+        let d = Mat::<f64>::zeros(2, 2);
+        let g = StateSpace::new(a.clone(), b.clone(), c.clone(), d, Domain::Discrete(1.0)).unwrap();
+        let io = Mat::from_fn(2, 2, |i, j| [[1.0, 3.0], [7.0, 3.0]][i][j]);
+        assert!(g.clone().with_io_delay(io.as_ref()).is_err());
+        let h = absorb_io_delay(&g, io.as_ref()).unwrap();
+        assert!(!h.has_delay());
+        // Columns: 3 states each, chains of 1 and 3 samples on the inputs, 6 more on
+        // y2 of the first column.
+        assert_eq!(h.n(), 3 + 1 + 6 + 3 + 3);
+        let n_steps = 40;
+        for j in 0..2 {
+            let got = crate::sim::step_response(&h, j, n_steps).unwrap();
+            for i in 0..2 {
+                let siso = StateSpace::new(
+                    a.clone(),
+                    b.subcols(j, 1).to_owned(),
+                    c.subrows(i, 1).to_owned(),
+                    Mat::zeros(1, 1),
+                    Domain::Discrete(1.0),
+                )
+                .unwrap();
+                let want = crate::sim::step_response(&siso, 0, n_steps).unwrap();
+                let shift = io[(i, j)] as usize;
+                for k in 0..n_steps {
+                    let w = if k < shift { 0.0 } else { want.y[k - shift] };
+                    let y = got.y[k * 2 + i];
+                    assert!(
+                        (y - w).abs() < 1e-12,
+                        "u{j} → y{i}, k = {k}: {y} against {w}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn sum_columns_refuses_what_it_cannot_sum() {
+        let one = |v: f64| Mat::<f64>::from_fn(1, 1, |_, _| v);
+        let s = StateSpace::new(
+            one(0.5),
+            one(1.0),
+            one(1.0),
+            one(0.0),
+            Domain::Discrete(1.0),
+        )
+        .unwrap();
+        assert!(sum_columns(&[]).is_err());
+        let delayed = s.clone().with_delays(Some(vec![2.0]), None).unwrap();
+        assert!(sum_columns(&[s.clone(), delayed]).is_err());
+        let other = StateSpace::new(
+            one(0.5),
+            one(1.0),
+            one(1.0),
+            one(0.0),
+            Domain::Discrete(0.1),
+        )
+        .unwrap();
+        assert!(sum_columns(&[s, other]).is_err());
+    }
+}

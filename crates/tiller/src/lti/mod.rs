@@ -15,7 +15,7 @@ mod tf;
 mod zeros;
 
 pub use convert::{MINREAL_TOL, minreal, ss2tf, tf2ss, tfm2ss};
-pub use delay::absorb_delay;
+pub use delay::{absorb_delay, absorb_io_delay, columns_with_io_delay, sum_columns};
 pub use interconnect::{FeedbackSign, append, feedback, parallel, series};
 pub use poly::Poly;
 pub use statespace::{Short, StateSpace, fmt_complex};

@@ -352,7 +352,7 @@ impl StateSpace {
                     return Err(ModelError::DelayNotRepresentable {
                         what: "ioDelay",
                         why: format!(
-                            "entry ({i}, {j}) = {} does not split into output delay {} + input delay {}: the matrix would need internal delays (give input_delay/output_delay, or absorb the delay with pade)",
+                            "entry ({i}, {j}) = {} does not split into output delay {} + input delay {}: the matrix would need internal delays (give input_delay/output_delay, turn the delays into states with absorb_io_delay, or approximate them with pade)",
                             io[(i, j)],
                             output[i],
                             input[j]
