@@ -129,14 +129,7 @@ pub fn absorb_delay(sys: &StateSpace) -> Result<StateSpace> {
 /// be sampled (`c2d`) and absorbed on its own.
 pub fn columns_with_io_delay(sys: &StateSpace, io: faer::MatRef<f64>) -> Result<Vec<StateSpace>> {
     let (m, p) = (sys.m(), sys.p());
-    if io.nrows() != p || io.ncols() != m {
-        return Err(ModelError::Shape {
-            name: "ioDelay",
-            expected: format!("{p}x{m} (outputs x inputs)"),
-            rows: io.nrows(),
-            cols: io.ncols(),
-        });
-    }
+    sys.check_io_shape(io)?;
     let total = sys.io_delay();
     (0..m)
         .map(|j| {

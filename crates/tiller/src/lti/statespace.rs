@@ -333,14 +333,7 @@ impl StateSpace {
     /// ```
     pub fn with_io_delay(self, io: MatRef<f64>) -> Result<Self> {
         let (p, m) = (self.p(), self.m());
-        if io.nrows() != p || io.ncols() != m {
-            return Err(ModelError::Shape {
-                name: "ioDelay",
-                expected: format!("{p}x{m} (outputs x inputs)"),
-                rows: io.nrows(),
-                cols: io.ncols(),
-            });
-        }
+        self.check_io_shape(io)?;
         let input: Vec<f64> = (0..m)
             .map(|j| (0..p).map(|i| io[(i, j)]).fold(f64::INFINITY, f64::min))
             .collect();
@@ -362,6 +355,20 @@ impl StateSpace {
             }
         }
         self.with_delays(Some(input), Some(output))
+    }
+
+    /// An ioDelay matrix must be p × m (outputs × inputs).
+    pub(crate) fn check_io_shape(&self, io: MatRef<f64>) -> Result<()> {
+        let (p, m) = (self.p(), self.m());
+        if io.nrows() != p || io.ncols() != m {
+            return Err(ModelError::Shape {
+                name: "ioDelay",
+                expected: format!("{p}x{m} (outputs x inputs)"),
+                rows: io.nrows(),
+                cols: io.ncols(),
+            });
+        }
+        Ok(())
     }
 
     /// The rational part alone: the same A, B, C, D and names, no delays.
