@@ -259,6 +259,25 @@ fn wood_berry_dead_times_that_do_not_split() {
         0.0,
         "dcgain",
     );
+    // The delay states' poles are exact zeros (isolated before the QR iteration), the
+    // lags' e^(−Ts/τ).
+    let mut poles: Vec<f64> = a["poles"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|z| {
+            assert_eq!(z[1].as_f64(), Some(0.0), "real poles only: {z}");
+            z[0].as_f64().unwrap()
+        })
+        .collect();
+    poles.sort_by(f64::total_cmp);
+    assert_eq!(&poles[..10], &[0.0; 10]);
+    for (got, tau) in poles[10..].iter().zip([10.9f64, 14.4, 16.7, 21.0]) {
+        assert!(
+            (got - (-1.0 / tau).exp()).abs() < 1e-14,
+            "{got} against e^(-1/{tau})"
+        );
+    }
     let dir = scratch("wood_berry");
     let csv = dir.join("wb.csv");
     let r = tiller(&["simulate", f, "--csv", csv.to_str().unwrap()]);

@@ -325,13 +325,66 @@ pub fn inv(a: MatRef<f64>, what: &str) -> Result<Mat<f64>> {
     solve(a, Mat::<f64>::identity(a.nrows(), a.nrows()).as_ref(), what)
 }
 
-/// Eigenvalues of a square matrix.
+/// Eigenvalues of a square matrix (unordered).
+///
+/// First the permutation step of LAPACK's balancing (`xGEBAL`, job 'P', which MATLAB's
+/// `eig` applies by default): a state whose row, or column, has no nonzero off the
+/// diagonal within the states left gives its diagonal entry as an eigenvalue exactly, and
+/// is set aside (a symmetric permutation to block-triangular form). The QR iteration then
+/// sees only the rest. A chain of delay states is such a sequence: its poles at 0 come out
+/// as exact zeros instead of a cluster of radius ε^(1/d) around 0, the fate of a
+/// perturbed d × d Jordan block.
+///
+/// ```
+/// use tiller::linalg::{eigenvalues, from_rows};
+/// // A lag fed by a 3-sample shift chain: eigenvalues 0.5 and 0 (three times), exactly.
+/// let a = from_rows(&[
+///     vec![0.5, 0.0, 0.0, 0.3],
+///     vec![0.0, 0.0, 0.0, 0.0],
+///     vec![0.0, 1.0, 0.0, 0.0],
+///     vec![0.0, 0.0, 1.0, 0.0],
+/// ])?;
+/// let mut ev: Vec<f64> = eigenvalues(a.as_ref())?.iter().map(|z| z.re).collect();
+/// ev.sort_by(f64::total_cmp);
+/// assert_eq!(ev, vec![0.0, 0.0, 0.0, 0.5]);
+/// # Ok::<(), tiller::ModelError>(())
+/// ```
 pub fn eigenvalues(a: MatRef<f64>) -> Result<Vec<c64>> {
     if a.nrows() == 0 {
         return Ok(vec![]);
     }
-    a.eigenvalues()
-        .map_err(|e| ModelError::Numerical(format!("eigenvalue iteration failed: {e:?}")))
+    let (isolated, rest) = isolate(a);
+    let mut ev: Vec<c64> = isolated.iter().map(|&i| c64::new(a[(i, i)], 0.0)).collect();
+    if !rest.is_empty() {
+        let sub = if rest.len() == a.nrows() {
+            a.to_owned()
+        } else {
+            Mat::from_fn(rest.len(), rest.len(), |i, j| a[(rest[i], rest[j])])
+        };
+        ev.extend(
+            sub.eigenvalues().map_err(|e| {
+                ModelError::Numerical(format!("eigenvalue iteration failed: {e:?}"))
+            })?,
+        );
+    }
+    Ok(ev)
+}
+
+/// The permutation step of [`eigenvalues`]: the indices set aside (each isolated within
+/// the indices left when it was found) and the rest, in their original order.
+fn isolate(a: MatRef<f64>) -> (Vec<usize>, Vec<usize>) {
+    let mut rest: Vec<usize> = (0..a.nrows()).collect();
+    let mut isolated = Vec::new();
+    loop {
+        let found = rest.iter().position(|&i| {
+            rest.iter().all(|&j| j == i || a[(i, j)] == 0.0)
+                || rest.iter().all(|&j| j == i || a[(j, i)] == 0.0)
+        });
+        match found {
+            Some(pos) => isolated.push(rest.remove(pos)),
+            None => return (isolated, rest),
+        }
+    }
 }
 
 /// Singular values, descending.
@@ -414,4 +467,42 @@ pub fn sort_complex(v: &mut [c64]) {
                     .unwrap_or(core::cmp::Ordering::Equal),
             )
     });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn isolating_states_keeps_every_eigenvalue() {
+        // A random 8 × 8 matrix with row 2 and column 5 emptied off the diagonal (so both
+        // are isolated, and then possibly more): the same spectrum as the QR iteration on
+        // the whole matrix gives, and a dense matrix isolates nothing.
+        let mut seed = 17u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+        };
+        let dense = Mat::<f64>::from_fn(8, 8, |_, _| rnd());
+        assert_eq!(isolate(dense.as_ref()).0, Vec::<usize>::new());
+        let a = Mat::<f64>::from_fn(8, 8, |i, j| {
+            if (i == 2 || j == 5) && i != j {
+                0.0
+            } else {
+                dense[(i, j)]
+            }
+        });
+        let (iso, rest) = isolate(a.as_ref());
+        assert!(iso.contains(&2) && iso.contains(&5) && iso.len() + rest.len() == 8);
+        let mut got = eigenvalues(a.as_ref()).unwrap();
+        let mut want = a.eigenvalues().unwrap();
+        sort_complex(&mut got);
+        sort_complex(&mut want);
+        for (g, w) in got.iter().zip(&want) {
+            assert!((g - w).norm() < 1e-12, "{g} against {w}");
+        }
+        assert_eq!(got.len(), 8);
+    }
 }
