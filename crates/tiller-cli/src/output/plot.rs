@@ -156,8 +156,10 @@ fn tick(v: &f64) -> String {
     }
 }
 
-/// Width of the legend column right of each panel (at scale 1): legends never cover data.
-const LEGEND_WIDTH: u32 = 150;
+/// Width of the legend column right of each panel (at scale 1): legends never cover data,
+/// and the same width on every panel keeps their time axes aligned. It holds a name such
+/// as "y (x_bottom ← reflux)"; a longer one is cut with an ellipsis.
+const LEGEND_WIDTH: u32 = 190;
 
 /// A panel's horizontal axis: its label, and whether the values are log₁₀ of the
 /// quantity (a frequency axis, ticks labelled with the frequency itself).
@@ -201,8 +203,23 @@ fn panel<DB: DrawingBackend>(
 ) -> Result<(), String> {
     let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
     let px = |v: u32| (v * k) as i32;
-    let (plot_area, legend_area) =
-        area.split_horizontally(area.dim_in_pixel().0 - LEGEND_WIDTH * k);
+    // A name longer than the legend column is cut with an ellipsis rather than by the
+    // figure's edge.
+    let font = ("sans-serif", px(13)).into_font().color(&BLACK);
+    let width_of = |s: &str| area.estimate_text_size(s, &font).map_or(0, |(w, _)| w);
+    let (panel_w, legend_w) = (area.dim_in_pixel().0, LEGEND_WIDTH * k);
+    let room = legend_w.saturating_sub(40 * k);
+    let fit = |name: &str| -> String {
+        if width_of(name) <= room {
+            return name.to_string();
+        }
+        let mut cut: String = name.to_string();
+        while !cut.is_empty() && width_of(&format!("{cut}…")) > room {
+            cut.pop();
+        }
+        format!("{cut}…")
+    };
+    let (plot_area, legend_area) = area.split_horizontally(panel_w - legend_w);
     let mut chart = ChartBuilder::on(&plot_area)
         .caption(caption, ("sans-serif", px(17)))
         .margin(px(10))
@@ -277,9 +294,9 @@ fn panel<DB: DrawingBackend>(
         .map_err(e)?;
         legend_area
             .draw(&Text::new(
-                name,
+                fit(&name),
                 (x + seg + px(6), y - px(7)),
-                ("sans-serif", px(13)).into_font().color(&BLACK),
+                font.clone(),
             ))
             .map_err(e)?;
     }

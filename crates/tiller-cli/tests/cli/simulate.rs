@@ -132,14 +132,14 @@ fn simulate_case_loops() {
         polylines > 200,
         "{polylines} polylines: the dashed series are not dashed"
     );
-    // Legend texts start right of every plot area (the plots end 150 px before 1000).
+    // Legend texts start right of every plot area (the plots end 190 px before 1000).
     let x_of = |label: &str| -> f64 {
         let at = text.find(&format!("\n{label}\n</text>")).unwrap();
         let tag = &text[text[..at].rfind("<text").unwrap()..at];
         let x = tag.split("x=\"").nth(1).unwrap().split('"').next().unwrap();
         x.parse().unwrap()
     };
-    assert!(x_of("r (psi)") > 850.0 && x_of("Δtheta_spd (rad/s)") > 850.0);
+    assert!(x_of("r (psi)") > 810.0 && x_of("Δtheta_spd (rad/s)") > 810.0);
     let _ = std::fs::remove_file(&svg);
     let r = tiller(&[
         "simulate",
@@ -647,4 +647,36 @@ fn simulate_in_f32_is_the_device_arithmetic() {
     let r = crate::common::tiller(&["simulate", "examples/helicopter_lqg.toml", "--type", "f16"]);
     assert_eq!(r.code, 2);
     assert!(r.stderr.contains("use f64 or f32"), "{}", r.stderr);
+}
+
+/// A name too long for the legend column is cut with an ellipsis there (the caption and
+/// the axis keep it whole), instead of running off the figure.
+#[test]
+fn long_legend_names_end_in_an_ellipsis() {
+    let long = "the_top_composition_of_the_column_in_mol_percent";
+    let f = bad(
+        "long_name.toml",
+        &format!(
+            "[model]\ndomain = \"discrete\"\nts = 1.0\nnum = [0.5]\nden = [1.0, -0.5]\noutput_names = [\"{long}\"]\n\n[simulation]\nt_final = 10.0\nstep = true\n"
+        ),
+    );
+    let svg = scratch("long_name").join("long.svg");
+    let r = tiller(&[
+        "simulate",
+        f.to_str().unwrap(),
+        "--plot",
+        svg.to_str().unwrap(),
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let text = std::fs::read_to_string(&svg).unwrap();
+    let legend = text
+        .split("</text>")
+        .map(|t| t.rsplit('>').next().unwrap_or("").trim())
+        .find(|t| t.starts_with("y (the_top"))
+        .unwrap_or_else(|| panic!("no legend entry in {}", &text[..2000.min(text.len())]));
+    assert!(
+        legend.ends_with('…') && legend.len() < long.len(),
+        "{legend}"
+    );
+    assert!(text.contains(long), "the caption keeps the whole name");
 }
