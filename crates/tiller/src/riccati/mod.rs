@@ -135,13 +135,16 @@ pub struct Report {
     /// the data (Q, A, G = BR⁻¹Bᵀ, after S and E are eliminated) can move X, in the spectral
     /// norm (see docs/riccati.md).
     pub condition: f64,
-    /// First-order bound on ‖X − X̂‖₂/‖X̂‖₂, the relative error of the returned X against
-    /// the exact solution of the equation as stored (from the residual, its rounding error
-    /// and the closed-loop Stein or Lyapunov operator).
+    /// Bound on ‖X − X̂‖₂/‖X̂‖₂, the relative error of the returned X against the exact
+    /// solution of the equation as stored: the first-order bound from the residual, its
+    /// rounding error and the closed-loop Stein or Lyapunov operator, or, where the
+    /// residual is evaluated in double-double (robust method, E = I, n ≤ 128), twice the
+    /// next Newton correction when that is smaller (see docs/riccati.md).
     pub forward_error_bound: f64,
     /// Doubling iterations (0 for the Schur method).
     pub iterations: usize,
-    /// Whether the Newton step was kept.
+    /// Whether a Newton step was kept (in working precision, or for the CARE on the
+    /// double-double residual).
     pub refined: bool,
     /// Warnings (a symmetrised weight, ...).
     pub warnings: Vec<String>,
