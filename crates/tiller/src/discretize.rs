@@ -99,7 +99,7 @@ fn need_continuous(sys_domain: Domain, what: &'static str) -> Result<()> {
 /// Delays (MATLAB's `c2d` of a model with `InputDelay`/`OutputDelay`): a delay τ = d·Ts + ε
 /// (0 ≤ ε < Ts) becomes d whole samples of input (or output) delay. A fraction ε of an
 /// input delay stays in the rational part, exactly for held inputs (ZOH only): one state
-/// per such input holds its previous value, and x(k+1) = Φ x(k) + Γ₁ u'(k−1) + Γ₀ u'(k)
+/// per such input holds its previous value, and x(k+1) = Φ x(k) + Γ₀ u'(k) + Γ₁ u'(k−1)
 /// with u'(k) = u(k − d), Γ₀ = ∫₀^(Ts−ε) e^(As) ds B and Γ₁ = e^(A(Ts−ε)) ∫₀^ε e^(As) ds B
 /// (Franklin, Powell & Workman, *Digital Control of Dynamic Systems*, §4.3.4). A fraction
 /// of an output delay is moved to the input of a SISO model and refused otherwise.

@@ -240,6 +240,36 @@ fn delays_are_model_attributes() {
     );
 }
 
+/// The FOPDT example's step, run on its 2-state rational part behind a 112-sample delay
+/// line, is the trajectory its 114-state realisation gave before delays were attributes,
+/// bit for bit (the stored run of that build; text equality of shortest round-trip
+/// numbers is equality of the values).
+#[test]
+fn fopdt_step_unchanged_since_delays_became_attributes() {
+    let before = std::fs::read_to_string(root().join(data("fopdt_step_pre_delay.txt"))).unwrap();
+    let before: Vec<&str> = before.lines().filter(|l| !l.starts_with('#')).collect();
+    let csv = scratch("fopdt_bits").join("fopdt.csv");
+    let r = tiller(&[
+        "simulate",
+        "examples/bench_fopdt_step.toml",
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert!(r.stdout.contains("n = 2, m = 1, p = 1"), "{}", r.stdout);
+    let y = &columns(&csv)["y_0"];
+    assert_eq!((y.len(), before.len()), (3001, 3001));
+    let differ: Vec<usize> = (0..y.len()).filter(|&k| y[k] != before[k]).collect();
+    assert!(
+        differ.is_empty(),
+        "{} samples differ, first k = {}: {} against {}",
+        differ.len(),
+        differ[0],
+        y[differ[0]],
+        before[differ[0]]
+    );
+}
+
 /// Wood and Berry's column: dead times that do not split, absorbed column by column.
 /// Each channel's step is K(1 − e^(−(k − d)/τ)) from k = d + 1 on (ZOH of a lag, d
 /// whole samples of dead time), exactly; the DC gain is the published gain matrix.

@@ -2,7 +2,7 @@
 //! step, impulse and initial-condition responses.
 
 use super::Outcome;
-use super::plant::col_major;
+use super::plant::product_cols;
 use crate::error::SimError;
 use crate::lti::StateSpace;
 use crate::signal::{Cursor, Profile, Sink, Trace};
@@ -39,17 +39,22 @@ pub fn lsim_with<S: Sink + ?Sized>(
             want: m,
         });
     }
-    let mut ab = col_major(plant.a());
-    ab.extend(col_major(plant.b()));
-    let mut cd = col_major(plant.c());
-    cd.extend(col_major(plant.d()));
-    // z = [x(k); u(k)]: x(k+1) = [A | B] z and y(k) = [C | D] z.
-    let mut z = x0.to_vec();
-    z.resize(n + m, 0.0);
+    let delayed = plant.has_delay();
+    // z = [x(k)[..h]; u(k); x(k)[h..]]: x(k+1) = [A | B] z and y(k) = [C | D] z with their
+    // columns in that order (a delayed plant's input memories after the inputs, see
+    // `input_memories`; h = n otherwise).
+    let h = n - if delayed {
+        super::plant::input_memories(plant)
+    } else {
+        0
+    };
+    let ab = product_cols(plant.a(), plant.b(), h);
+    let cd = product_cols(plant.c(), plant.d(), h);
+    let mut x = x0.to_vec();
+    let mut z = vec![0.0; n + m];
     let (mut xn, mut y) = (vec![0.0; n], vec![0.0; p]);
     let mut cur = Cursor::new();
     let finite = |v: &[f64]| v.iter().all(|e| e.is_finite());
-    let delayed = plant.has_delay();
     let mut lines = (
         super::plant::DelayLines::new(plant.input_delay(), n_steps),
         super::plant::DelayLines::new(plant.output_delay(), n_steps),
@@ -57,14 +62,16 @@ pub fn lsim_with<S: Sink + ?Sized>(
     let mut applied = vec![0.0; m];
     for k in 0..n_steps {
         let t = k as f64 * ts;
+        z[..h].copy_from_slice(&x[..h]);
+        z[h + m..].copy_from_slice(&x[h..]);
         if delayed {
             // The input applied now (kept: the profile writes only where it changes) is
             // what the sink records; the rational part gets it late.
             u.fill(&mut cur, t, &mut applied);
-            z[n..].copy_from_slice(&applied);
-            lines.0.shift(&mut z[n..]);
+            z[h..h + m].copy_from_slice(&applied);
+            lines.0.shift(&mut z[h..h + m]);
         } else {
-            u.fill(&mut cur, t, &mut z[n..]);
+            u.fill(&mut cur, t, &mut z[h..h + m]);
         }
         tiller_core::gemv(&cd, &z, &mut y, false);
         if delayed {
@@ -76,10 +83,10 @@ pub fn lsim_with<S: Sink + ?Sized>(
                 diverged_at: Some(k),
             });
         }
-        let input = if delayed { &applied[..] } else { &z[n..] };
-        sink.sample(t, &[], &y, input, &z[..n]);
+        let input = if delayed { &applied[..] } else { &z[h..h + m] };
+        sink.sample(t, &[], &y, input, &x);
         tiller_core::gemv(&ab, &z, &mut xn, false);
-        for (xi, v) in z.iter_mut().zip(&xn) {
+        for (xi, v) in x.iter_mut().zip(&xn) {
             *xi = tiller_core::Real::flush_subnormal(*v);
         }
     }

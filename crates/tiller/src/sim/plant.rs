@@ -154,19 +154,26 @@ pub(super) trait PlantKernel {
 pub(super) struct DynPlant {
     ab: Vec<f64>,
     c: Vec<f64>,
-    /// [x; v] for the product.
+    /// [x[..head]; v; x[head..]] for the product.
     z: Vec<f64>,
+    /// The states summed before the inputs (all but a delayed plant's input memories).
+    head: usize,
     dims: (usize, usize, usize),
 }
 
 impl DynPlant {
     pub(super) fn new(plant: &StateSpace) -> DynPlant {
-        let mut ab = col_major(plant.a());
-        ab.extend(col_major(plant.b()));
+        DynPlant::with_head(plant, plant.n())
+    }
+
+    /// The product [A | B] [x; v] with the columns of the states from `head` on summed
+    /// after B's (see [`input_memories`]).
+    fn with_head(plant: &StateSpace, head: usize) -> DynPlant {
         DynPlant {
-            ab,
+            ab: product_cols(plant.a(), plant.b(), head),
             c: col_major(plant.c()),
             z: vec![0.0; plant.n() + plant.m()],
+            head,
             dims: (plant.n(), plant.m(), plant.p()),
         }
     }
@@ -186,9 +193,16 @@ impl PlantKernel for DynPlant {
     }
     #[inline(always)]
     fn advance(&mut self, x: &Vec<f64>, v: &Vec<f64>, xn: &mut Vec<f64>) {
-        let (zx, zv) = self.z.split_at_mut(x.len());
-        zx.copy_from_slice(x);
-        zv.copy_from_slice(v);
+        let (h, n) = (self.head, x.len());
+        let (zx, zv) = self.z.split_at_mut(h);
+        zx.copy_from_slice(&x[..h]);
+        if h == n {
+            zv.copy_from_slice(v);
+        } else {
+            let (zv, zt) = zv.split_at_mut(v.len());
+            zv.copy_from_slice(v);
+            zt.copy_from_slice(&x[h..]);
+        }
         tiller_core::gemv_inline(&self.ab, &self.z, xn, false);
     }
 }
@@ -296,7 +310,7 @@ pub(super) struct Delayed {
 impl Delayed {
     pub(super) fn new(plant: &StateSpace, horizon: usize) -> Delayed {
         Delayed {
-            inner: DynPlant::new(plant),
+            inner: DynPlant::with_head(plant, plant.n() - input_memories(plant)),
             input: DelayLines::new(plant.input_delay(), horizon),
             output: DelayLines::new(plant.output_delay(), horizon),
             v: vec![0.0; plant.m()],
@@ -324,9 +338,93 @@ impl PlantKernel for Delayed {
     }
 }
 
+/// How many of the last states only remember an input (a zero row of A, a row of B that
+/// is a unit vector): the fraction states of a delay sampled exactly by `c2d`, x_f(k + 1)
+/// = u'(k). A delayed plant's product sums their columns after B's, so a row reads
+/// Φ x + Γ₀ u'(k) + Γ₁ u'(k − 1) in that order, as the sampled delay is written
+/// (Åström and Wittenmark, *Computer-Controlled Systems*, §2.3). The order is a choice
+/// (either is exact to the last bit in exact arithmetic); this one gives the bench's
+/// FOPDT example the trajectory, bit for bit, that its 114-state realisation gave before
+/// delays were attributes.
+pub(super) fn input_memories(plant: &StateSpace) -> usize {
+    let (a, b) = (plant.a(), plant.b());
+    let memory = |i: usize| {
+        (0..a.ncols()).all(|k| a[(i, k)] == 0.0)
+            && (0..b.ncols()).filter(|&j| b[(i, j)] != 0.0).count() == 1
+            && (0..b.ncols()).any(|j| b[(i, j)] == 1.0)
+    };
+    (0..plant.n()).rev().take_while(|&i| memory(i)).count()
+}
+
+/// [M₁[:, ..head] | M₂ | M₁[:, head..]] column-major: the product of [M₁ | M₂] with
+/// [x[..head]; v; x[head..]].
+pub(super) fn product_cols(m1: faer::MatRef<f64>, m2: faer::MatRef<f64>, head: usize) -> Vec<f64> {
+    let mut out = col_major(m1.subcols(0, head));
+    out.extend(col_major(m2));
+    out.extend(col_major(m1.subcols(head, m1.ncols() - head)));
+    out
+}
+
 /// The entries of M column by column.
 pub(super) fn col_major(m: faer::MatRef<f64>) -> Vec<f64> {
     (0..m.ncols())
         .flat_map(|j| (0..m.nrows()).map(move |i| m[(i, j)]))
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lti::Domain;
+    use faer::Mat;
+
+    fn ss(a: &[&[f64]], b: &[&[f64]]) -> StateSpace {
+        let m = |r: &[&[f64]]| Mat::from_fn(r.len(), r[0].len(), |i, j| r[i][j]);
+        let n = a.len();
+        StateSpace::new(
+            m(a),
+            m(b),
+            Mat::from_fn(1, n, |_, j| (j + 1) as f64),
+            Mat::zeros(1, b[0].len()),
+            Domain::Discrete(0.1),
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn input_memories_are_the_trailing_states_that_only_hold_an_input() {
+        // c2d's fraction states: a zero row of A and a unit row of B, at the end.
+        let g = ss(
+            &[&[0.9, 0.2, 0.1], &[0.0, 0.0, 0.0], &[0.0, 0.0, 0.0]],
+            &[&[0.5, 0.3], &[1.0, 0.0], &[0.0, 1.0]],
+        );
+        assert_eq!(input_memories(&g), 2);
+        // A row of B that is not a unit vector (or a state before an ordinary one) is not.
+        let g = ss(&[&[0.9, 0.2], &[0.0, 0.0]], &[&[0.5], &[2.0]]);
+        assert_eq!(input_memories(&g), 0);
+        let g = ss(&[&[0.0, 0.0], &[0.1, 0.9]], &[&[1.0], &[0.5]]);
+        assert_eq!(input_memories(&g), 0);
+        let g = ss(&[&[0.9, 0.2], &[0.0, 0.0]], &[&[0.5, 0.0], &[1.0, 1.0]]);
+        assert_eq!(input_memories(&g), 0);
+    }
+
+    #[test]
+    fn the_product_sums_the_memories_after_the_inputs() {
+        let m = Mat::from_fn(2, 3, |i, j| (10 * i + j) as f64);
+        let b = Mat::from_fn(2, 1, |i, _| 100.0 + i as f64);
+        assert_eq!(
+            product_cols(m.as_ref(), b.as_ref(), 1),
+            vec![0.0, 10.0, 100.0, 101.0, 1.0, 11.0, 2.0, 12.0]
+        );
+        assert_eq!(
+            product_cols(m.as_ref(), b.as_ref(), 3),
+            vec![0.0, 10.0, 1.0, 11.0, 2.0, 12.0, 100.0, 101.0]
+        );
+        // The kernel fills z to match: [x[..h]; v; x[h..]].
+        let g = ss(&[&[0.5, 0.25], &[0.0, 0.0]], &[&[2.0], &[1.0]]);
+        let mut k = DynPlant::with_head(&g, 1);
+        let mut xn = vec![0.0; 2];
+        k.advance(&vec![4.0, 8.0], &vec![3.0], &mut xn);
+        assert_eq!(xn, vec![0.5 * 4.0 + 0.25 * 8.0 + 2.0 * 3.0, 3.0]);
+    }
 }
